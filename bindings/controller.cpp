@@ -10,6 +10,8 @@ void init_controller(py::module_& m) {
   using namespace curvetrack::controller;
   py::enum_<ControllerVendor>(m, "ControllerVendor").value("ABB", ControllerVendor::Abb).value("FANUC", ControllerVendor::Fanuc);
 
+  py::enum_<ServoModel>(m, "ServoModel").value("LowPass", ServoModel::LowPass).value("Deflection", ServoModel::Deflection);
+
   py::class_<ControllerProfile>(m, "ControllerProfile",
                                 "Controller profile parameters (robots/<robot>/controller.yaml); times in controller time")
       .def(py::init([](ControllerVendor v) { return ControllerProfile::defaults(v); }), py::arg("vendor") = ControllerVendor::Abb)
@@ -24,6 +26,9 @@ void init_controller(py::module_& m) {
       .def_readwrite("ramp_time_s", &ControllerProfile::ramp_time_s)
       .def_readwrite("ramp_time_per_speed_s", &ControllerProfile::ramp_time_per_speed_s)
       .def_readwrite("brake_time_factor", &ControllerProfile::brake_time_factor)
+      .def_readwrite("ramp_by_speed_change", &ControllerProfile::ramp_by_speed_change)
+      .def_readwrite("brake_only_to_stop", &ControllerProfile::brake_only_to_stop)
+      .def_readwrite("ramp_truncation", &ControllerProfile::ramp_truncation)
       .def_readwrite("max_mean_acceleration_mm_s2", &ControllerProfile::max_mean_acceleration_mm_s2)
       .def_readwrite("max_normal_acceleration_mm_s2", &ControllerProfile::max_normal_acceleration_mm_s2)
       .def_readwrite("fine_pass_speed_fraction", &ControllerProfile::fine_pass_speed_fraction)
@@ -36,6 +41,8 @@ void init_controller(py::module_& m) {
       .def_readwrite("circle_path_frame", &ControllerProfile::circle_path_frame)
       .def_readwrite("cnt_blend_time_s", &ControllerProfile::cnt_blend_time_s)
       .def_readwrite("cnt_speed_exponent", &ControllerProfile::cnt_speed_exponent)
+      .def_readwrite("servo_model", &ControllerProfile::servo_model)
+      .def_readwrite("servo_compliance_s2", &ControllerProfile::servo_compliance_s2)
       .def_readwrite("servo_delay_s", &ControllerProfile::servo_delay_s)
       .def_readwrite("servo_natural_frequency_rad_s", &ControllerProfile::servo_natural_frequency_rad_s)
       .def_readwrite("servo_damping", &ControllerProfile::servo_damping)

@@ -5,15 +5,18 @@
 
 Only the recordings in --data are used (the shared RobotStudio logs, ../shared/rsdata).  Steps:
  1. log clock: median plateau TCP speed / programmed speed over the v50..v1000 runs -> log_clock_factor;
- 2. servo shape: linear least squares of the recorded path deviation from the kinematic emulation
-    (distance of each recorded TCP sample to the emulated path, perpendicular part) on the per-joint
-    regressors -J_j r''_j (r = reference joints at the matched path point, timed as recorded):
-    the quasi-static servo model x = r + r''/w^2 gives w_j = 1/sqrt(-c_j);
- 3. Nelder-Mead over six physical parameters shared by all cases (ramp_time_s, ramp_time_per_speed_s,
-    brake_time_factor, a common scale of the w_j, damping, delay_s) minimizing, per speed group,
-    median mean path mismatch / target (0.05 mm up to v500, 0.15 mm above) + median cycle-time error / 1 %,
-    on all runs at v300..vmax (every zone).  The net delay does not change the cycle time measured
-    from the motion start; it is started at 0.022 s and only moves with the rest.
+ 2. servo compliance: linear least squares of the recorded path deviation from the kinematic
+    emulation (distance of each recorded TCP sample to the emulated path, perpendicular part) on the
+    per-joint regressors J_j r''_j (r = reference joints at the matched path point, timed as
+    recorded): the deflection model x = r + C r'' gives C_j = c_j (s^2);
+ 3. Nelder-Mead over the parameters shared by all cases (ramp_time_s, ramp_time_per_speed_s,
+    brake_time_factor, a common scale of the C_j, the acceleration filter's natural frequency and
+    damping, max_normal_acceleration_mm_s2, joint_acceleration_scale) minimizing, per speed group,
+    median mean path mismatch / target (0.05 mm up to v500, 0.15 mm above) + median cycle-time error / 1 %
+    + (v300, v500) median |max error emulated - recorded| / 0.1 mm, on all runs at v300..vmax (every
+    zone);
+ 4. Nelder-Mead over the ramp parameters and a scale per joint of the C_j, the rest held.
+The net delay (0.022 s) does not change any metric measured from the motion start and is not fitted.
 Prints the fitted values (and with --write updates the yaml in place).  Needs the staged curvetrack
 package on PYTHONPATH and bench/fidelity.py (imported from the repository).
 """
@@ -91,63 +94,99 @@ def servo_regression(ctxs, speeds=("v500", "v1000", "v1500"), zones=("z10", "fin
             rdd = np.array([np.convolve(rdd[:, j], k, "same") for j in range(6)]).T
             J = ctx.kin.fk_jacobian_batch(np.ascontiguousarray(qm))[2].reshape(-1, 6, 6)[:, :3, :]
             Jp = J - np.einsum("ni,nij->nj", tg, J)[:, None, :] * tg[:, :, None]
-            cols = [-Jp[:, :, j] * rdd[:, j][:, None] for j in range(6)]
+            cols = [Jp[:, :, j] * rdd[:, j][:, None] for j in range(6)]
             rows_a.append(np.stack(cols, axis=2).reshape(-1, 6))
             rows_b.append((pr - pm).reshape(-1))
     A, b = np.vstack(rows_a), np.hstack(rows_b)
     c, *_ = np.linalg.lstsq(A, b, rcond=None)
     print(f"servo regression: {len(b) // 3} samples, rms {np.sqrt(np.mean(b**2)):.3f} -> {np.sqrt(np.mean((b - A @ c)**2)):.3f} mm; c = {c}")
-    return 1.0 / np.sqrt(np.maximum(-c, 1e-8))
+    return np.maximum(c, 0.0)
 
 
-def joint_fit(ctxs, w0: np.ndarray, evals: int) -> dict:
+def run_groups(ctxs, runs) -> dict:
+    groups: dict[str, list] = {}
+    for ctx, row in runs:
+        r = F.evaluate_run(ctx, row)
+        groups.setdefault(r["speed"], []).append(r)
+    return groups
+
+
+def score(groups: dict) -> float:
+    f = 0.0
+    for sp, rr in groups.items():
+        target = 0.05 if sp in ("v300", "v500") else 0.15
+        f += np.median([r["mm_mean"] for r in rr]) / target + np.median([r["cyc"] for r in rr]) / 0.01
+        if sp in ("v300", "v500"):
+            f += np.median([abs(r["err_emu"] - r["err_rec"]) for r in rr]) / 0.1
+    return f
+
+
+def nelder_mead(ctxs, runs, apply, x0, steps, evals: int, label: str) -> np.ndarray:
+    def objective(x):
+        try:
+            apply(x)
+            return score(run_groups(ctxs, runs))
+        except Exception:
+            return 1e3
+
+    res = minimize(objective, x0, method="Nelder-Mead",
+                   options=dict(maxfev=evals, xatol=1e-4, fatol=1e-3,
+                                initial_simplex=np.vstack([x0] + [x0 + np.eye(len(x0))[i] * steps[i] for i in range(len(x0))])))
+    print(f"{label}: objective {res.fun:.3f} after {res.nfev} evaluations")
+    return res.x
+
+
+def joint_fit(ctxs, c0: np.ndarray, evals: int) -> dict:
     speeds = ("v300", "v500", "v1000", "v1500", "vmax")
     zones = ("fine", "z1", "z10", "z20", "z50", "z100", "z200", "z500")
     runs = [(ctx, row) for ctx in ctxs for row in F.read_index(ctx.dir) if row["speed"] in speeds and row["zone"] in zones]
+    state = dict(x=np.array([0.072, 0.082, 1.42, 1.13, 154.0, 1.0, 23.4, 2.6]), joint=np.ones(6))
 
-    def apply(x):
+    def apply(x=None, joint=None):
+        x = state["x"] if x is None else x
+        joint = state["joint"] if joint is None else joint
         for ctx in ctxs:
             p = ctx.profile
+            p.servo_model = core.ServoModel.Deflection
+            p.ramp_by_speed_change = p.brake_only_to_stop = p.ramp_truncation = True
             p.ramp_time_s, p.ramp_time_per_speed_s, p.brake_time_factor = max(0.01, x[0]), max(0.0, x[1]), max(0.5, x[2])
-            p.servo_natural_frequency_rad_s = w0 * max(0.2, x[3])
-            p.servo_damping = np.full(6, min(3.0, max(0.5, x[4])))
-            p.servo_delay_s = np.full(6, min(0.2, max(0.0, x[5])))
+            p.servo_compliance_s2 = c0 * max(0.0, x[3]) * np.maximum(joint, 0.0)
+            p.servo_natural_frequency_rad_s = np.full(6, max(5.0, x[4]))
+            p.servo_damping = np.full(6, min(3.0, max(0.3, x[5])))
+            p.max_normal_acceleration_mm_s2 = 1000.0 * max(1.0, x[6])
+            p.joint_acceleration_scale = max(0.5, x[7])
             ctx.controller = core.Controller(ctx.robot, ctx.tool, p)
 
-    def objective(x):
-        apply(x)
-        groups: dict[str, list] = {}
-        for ctx, row in runs:
-            try:
-                r = F.evaluate_run(ctx, row)
-            except Exception:
-                return 1e3
-            groups.setdefault(r["speed"], []).append(r)
-        f = 0.0
-        for sp, rr in groups.items():
-            target = 0.05 if sp in ("v300", "v500") else 0.15
-            f += np.median([r["mm_mean"] for r in rr]) / target + np.median([r["cyc"] for r in rr]) / 0.01
-        return f
+    x0 = state["x"]
+    steps = np.array([0.015, 0.015, 0.28, 0.23, 28.0, 0.18, 4.0, 0.5])
+    state["x"] = nelder_mead(ctxs, runs, lambda x: apply(x=x), x0, steps, evals, "step 3 (shared parameters)")
+    # Step 4: the ramps and a scale per joint of the compliance.
+    y0 = np.r_[state["x"][:3], np.ones(6)]
 
-    x0 = np.array([0.065, 0.071, 1.20, 1.03, 0.95, 0.022])
-    steps = np.array([0.02, 0.015, 0.1, 0.1, 0.15, 0.005])
-    res = minimize(objective, x0, method="Nelder-Mead",
-                   options=dict(maxfev=evals, xatol=1e-4, fatol=1e-3,
-                                initial_simplex=np.vstack([x0] + [x0 + np.eye(6)[i] * steps[i] for i in range(6)])))
-    x = res.x
-    print(f"joint fit: objective {res.fun:.3f} after {res.nfev} evaluations")
+    def apply4(y):
+        x = state["x"].copy()
+        x[:3] = y[:3]
+        apply(x=x, joint=y[3:])
+
+    y = nelder_mead(ctxs, runs, apply4, y0, np.r_[0.015, 0.015, 0.28, np.full(6, 0.2)], evals, "step 4 (per-joint compliance)")
+    x = state["x"].copy()
+    x[:3] = y[:3]
     return dict(ramp_time_s=float(x[0]), ramp_time_per_speed_s=float(x[1]), brake_time_factor=float(x[2]),
-                natural_frequency_rad_s=[float(v) for v in w0 * x[3]], damping=float(x[4]), delay_s=float(x[5]))
+                compliance_s2=[float(v) for v in c0 * x[3] * np.maximum(y[3:], 0.0)],
+                natural_frequency_rad_s=[float(x[4])] * 6, damping=float(x[5]),
+                max_normal_acceleration_mm_s2=float(1000.0 * x[6]), joint_acceleration_scale=float(x[7]))
 
 
 def write_yaml(values: dict) -> None:
     text = YAML.read_text()
     for key, val in values.items():
         if isinstance(val, list):
-            val = "[" + ", ".join(f"{v:.1f}" for v in val) + "]"
+            val = "[" + ", ".join(f"{v:.4g}" for v in val) + "]"
         elif isinstance(val, float):
             val = f"{val:.4g}"
-        text, n = re.subn(rf"^(\s*{key}:)\s*[^#\n]*", rf"\g<1> {val}", text, count=1, flags=re.M)
+        # Keep the comment after the value (and the blank before it: YAML needs it).
+        text, n = re.subn(rf"^(\s*{key}:)[ \t]*[^#\n]*?([ \t]+#[^\n]*)?$", lambda m: f"{m.group(1)} {val}{m.group(2) or ''}",
+                          text, count=1, flags=re.M)
         if n != 1:
             raise SystemExit(f"{YAML}: key {key} not found")
     YAML.write_text(text)
@@ -166,9 +205,9 @@ def main() -> int:
     for ctx in ctxs:
         ctx.profile.log_clock_factor = clock
         ctx.controller = core.Controller(ctx.robot, ctx.tool, ctx.profile)
-    w0 = servo_regression(ctxs)
-    print("servo natural frequencies (regression):", np.round(w0, 1))
-    values = joint_fit(ctxs, w0, args.evals)
+    c0 = servo_regression(ctxs)
+    print("servo compliance C_j (regression, s^2):", c0)
+    values = joint_fit(ctxs, c0, args.evals)
     values["log_clock_factor"] = clock
     for k, v in values.items():
         print(f"  {k}: {v}")

@@ -30,8 +30,11 @@ blend:
   zone_segment_fraction: 0.5
   circle_path_frame: false
 servo:
-  # The ABB fitted servo response (same class of arm); no FANUC data.
-  natural_frequency_rad_s: [45, 56, 80, 103, 137, 52]
-  damping: 1.0
+  # The ABB fitted deflection model (same class of arm: joint deflection = C_j x filtered joint
+  # acceleration) with a 10 ms delay; no FANUC data.
+  model: deflection
+  compliance_s2: [0.0005453, 0.0003586, 0.0001782, 0.000115, 6.922e-05, 0.0003525]
+  natural_frequency_rad_s: 156.6
+  damping: 1.043
   delay_s: 0.01
 fitted: none; modelling choices documented in docs/emulator_model.md (no FANUC recordings exist)

@@ -327,6 +327,15 @@ TEST(Controller, ProfileFileErrorsNameTheKey) {
   } catch (const RobotModelError& e) {
     EXPECT_NE(std::string(e.what()).find("time_law.ramp_time_s"), std::string::npos) << e.what();
   }
+  std::ofstream(d / "c.yaml") << "vendor: ABB\nservo:\n  model: spring\n";
+  try {
+    ControllerProfile::load((d / "c.yaml").string());
+    ADD_FAILURE() << "expected RobotModelError";
+  } catch (const RobotModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("servo.model"), std::string::npos) << e.what();
+  }
+  std::ofstream(d / "c.yaml") << "vendor: ABB\ntime_law:\n  ramp_truncation: maybe\n";
+  EXPECT_THROW(ControllerProfile::load((d / "c.yaml").string()), RobotModelError);
   std::ofstream(d / "c.yaml") << "vendor: KUKA\n";
   EXPECT_THROW(ControllerProfile::load((d / "c.yaml").string()), RobotModelError);
   fs::remove_all(d);
@@ -421,4 +430,156 @@ TEST(Controller, ConfigurationChangeInsideAMoveIsAWarning) {
     if (w.code == "configuration" && w.primitive == 0) found = true;
   EXPECT_TRUE(found);
   EXPECT_TRUE(res.q.allFinite());
+}
+
+namespace {
+
+ControllerProfile deflection_profile(const RobotModel& r, double w_rad_s) {
+  ControllerProfile prof = ControllerProfile::for_robot(r);
+  prof.servo_model = ServoModel::Deflection;
+  prof.servo_compliance_s2 << 4e-4, 3e-4, 1.5e-4, 1e-4, 5e-5, 3e-4;
+  prof.servo_natural_frequency_rad_s.setConstant(w_rad_s);
+  prof.servo_damping.setConstant(0.9);
+  prof.servo_delay_s.setZero();
+  return prof;
+}
+
+// Time (s) at which a sampled speed first crosses `level` upwards after sample `from`, interpolated.
+double crossing_time(const EmulationResult& res, double level, std::size_t from = 0) {
+  for (std::size_t k = std::max<std::size_t>(from, 1); k < res.tcp_speed_mm_s.size(); ++k) {
+    const double a = res.tcp_speed_mm_s[k - 1], b = res.tcp_speed_mm_s[k];
+    if (a < level && b >= level) return res.t[k - 1] + (level - a) / (b - a) * (res.t[k] - res.t[k - 1]);
+  }
+  return std::nan("");
+}
+
+}  // namespace
+
+TEST(Controller, DeflectionServoIsTheReferencePlusComplianceTimesJointAcceleration) {
+  const RobotModel r = abb();
+  // Unfiltered (w = 0), no delay: q = r + C (r[k+1] - 2 r[k] + r[k-1]) / dt^2 at every sample.
+  const ControllerProfile prof = deflection_profile(r, 0.0);
+  const Controller ctl(r, r.tool("paint_gun").flange_T_tcp, prof);
+  const Program p = line_program(r, home(), {{0, 300, 0}, {0, 200, -150}}, abb_speed("v1000"), abb_zone("z20"));
+  EmulationOptions o;
+  o.tcp = true;
+  const EmulationResult res = ctl.run(p, o);
+  const double dt = prof.sample_period_s * prof.log_clock_factor;
+  double worst = 0.0, largest = 0.0;
+  for (Eigen::Index k = 1; k + 1 < res.q.rows(); ++k) {
+    const Vector6d rdd = (res.q_reference.row(k + 1) - 2.0 * res.q_reference.row(k) + res.q_reference.row(k - 1)).transpose() / (dt * dt);
+    const Vector6d d = (res.q.row(k) - res.q_reference.row(k)).transpose();
+    worst = std::max(worst, (d - prof.servo_compliance_s2.cwiseProduct(rdd)).cwiseAbs().maxCoeff());
+    largest = std::max(largest, d.cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_GT(largest, 1e-5);  // the deflection is really there
+  // It ends on the target, at rest.
+  EXPECT_LT((res.q.bottomRows<1>() - res.q_reference.bottomRows<1>()).cwiseAbs().maxCoeff(), 1e-6);
+}
+
+TEST(Controller, DeflectionServoKeepsTheReferenceTiming) {
+  const RobotModel r = abb();
+  const ControllerProfile prof = deflection_profile(r, 120.0);
+  const Controller ctl(r, r.tool("paint_gun").flange_T_tcp, prof);
+  const Program p = line_program(r, home(), {{0, 600, 0}}, abb_speed("v1500"), abb_zone("fine"));
+  EmulationOptions o;
+  o.tcp = true;
+  const EmulationResult dyn = ctl.run(p, o), kin = ctl.run(p, kinematic());
+  // The filter shapes only the deflection: the motion starts and ends with the reference (unlike a
+  // low-pass of the joints, which stretches ramps and stops).
+  EXPECT_NEAR(dyn.cycle_time_s, kin.cycle_time_s, 0.06);
+  // Against its own reference (re-indexed to the output grid): progress along the line.
+  Kinematics fk(r, "paint_gun");
+  double lead = 0.0;
+  for (Eigen::Index k = 0; k < dyn.q.rows(); ++k) {
+    const Eigen::Vector3d ref = fk.fk(Vector6d(dyn.q_reference.row(k).transpose())).translation();
+    lead = std::max(lead, std::abs(dyn.tcp_position(k, 1) - ref.y()));
+  }
+  EXPECT_LT(lead, 10.0);  // progress along the line: the deflection C a only (mm), no lag of tens of mm
+  const Eigen::Vector3d a = dyn.tcp_position.row(0).transpose(), b = a + Eigen::Vector3d(0, 600, 0);
+  double worst = 0.0;
+  for (Eigen::Index k = 0; k < dyn.tcp_position.rows(); ++k)
+    worst = std::max(worst, distance_to_segment(dyn.tcp_position.row(k).transpose(), a, b));
+  EXPECT_GT(worst, 0.05);
+  EXPECT_LT(worst, 10.0);
+  EXPECT_LT((dyn.tcp_position.bottomRows<1>().transpose() - b).norm(), 1e-3);
+}
+
+TEST(Controller, RampDurationFollowsTheSpeedChange) {
+  const RobotModel r = abb();
+  ControllerProfile prof = ControllerProfile::for_robot(r);
+  prof.log_clock_factor = 1.0;
+  prof.max_mean_acceleration_mm_s2 = 1e6;  // no cap: the law alone
+  Kinematics kin(r, "paint_gun");
+  const Pose T0 = kin.fk(home());
+  Program p;
+  p.robot = r.name();
+  p.tool = "paint_gun";
+  p.start_joints_rad = home();
+  // 400 mm at v500, then 500 mm further on the same line at v1000: a speed-up 500 -> 1000 mm/s.
+  p.primitives.push_back(Primitive::move_l(Target::from_pose(shifted(T0, {0, 400, 0})), abb_speed("v500"), abb_zone("z10")));
+  p.primitives.push_back(Primitive::move_l(Target::from_pose(shifted(T0, {0, 900, 0})), abb_speed("v1000"), abb_zone("fine")));
+  auto speed_up_time = [&](bool by_change) {
+    ControllerProfile q = prof;
+    q.ramp_by_speed_change = by_change;
+    const Controller ctl(r, r.tool("paint_gun").flange_T_tcp, q);
+    const EmulationResult res = ctl.run(p, kinematic());
+    const double t_plateau = crossing_time(res, 499.0);
+    std::size_t k = 0;
+    while (k < res.t.size() && res.t[k] < t_plateau + 0.05) ++k;
+    // sin^2 from 1 % to 99 % of the change lasts (2/pi)(asin(sqrt .99) - asin(sqrt .01)) T = 0.8724 T.
+    return (crossing_time(res, 995.0, k) - crossing_time(res, 505.0, k)) / 0.87241;
+  };
+  const double T500 = prof.ramp_time_s + prof.ramp_time_per_speed_s * 0.5;
+  const double T1000 = prof.ramp_time_s + prof.ramp_time_per_speed_s * 1.0;
+  EXPECT_NEAR(speed_up_time(true), T500, 0.01);           // a ramp of dv = 500 mm/s lasts T(500)
+  EXPECT_NEAR(speed_up_time(false), 0.5 * T1000, 0.01);  // constant acceleration 1000 / T(1000)
+}
+
+TEST(Controller, PeakBetweenFinePointsIsATruncatedRampAndItsMirror) {
+  const RobotModel r = abb();
+  ControllerProfile prof = ControllerProfile::for_robot(r);
+  prof.log_clock_factor = 1.0;
+  prof.ramp_by_speed_change = true;
+  prof.brake_only_to_stop = true;
+  // Three 80 mm legs through intermediate fine points at v1000: never at the programmed speed.
+  const Program p = line_program(r, home(), {{0, 80, 0}, {0, 80, 0}, {0, 80, 0}}, abb_speed("v1000"), abb_zone("fine"));
+  auto peak_shape = [&](bool truncation, double& peak, double& accel_before_peak, double& rise, double& fall) {
+    ControllerProfile q = prof;
+    q.ramp_truncation = truncation;
+    const Controller ctl(r, r.tool("paint_gun").flange_T_tcp, q);
+    const EmulationResult res = ctl.run(p, kinematic());
+    // The middle leg: between the two fine passes (speed minima near 80 and 160 mm).
+    std::vector<double> s(res.t.size(), 0.0);
+    for (std::size_t k = 1; k < s.size(); ++k) s[k] = s[k - 1] + (res.tcp_position.row(k) - res.tcp_position.row(k - 1)).norm();
+    std::size_t a = 0, b = 0, m = 0;
+    for (std::size_t k = 0; k < s.size(); ++k) {
+      if (s[k] < 80.0) a = k;
+      if (s[k] < 160.0) b = k;
+    }
+    peak = 0.0;
+    for (std::size_t k = a; k <= b; ++k)
+      if (res.tcp_speed_mm_s[k] > peak) {
+        peak = res.tcp_speed_mm_s[k];
+        m = k;
+      }
+    double a_max = 0.0;
+    for (std::size_t k = a + 1; k <= m; ++k)
+      a_max = std::max(a_max, (res.tcp_speed_mm_s[k] - res.tcp_speed_mm_s[k - 1]) / res.sample_period_s);
+    accel_before_peak = (res.tcp_speed_mm_s[m - 1] - res.tcp_speed_mm_s[m - 2]) / res.sample_period_s / a_max;
+    rise = res.t[m] - res.t[a];
+    fall = res.t[b] - res.t[m];
+  };
+  double peak_t, acc_t, rise_t, fall_t, peak_f, acc_f, rise_f, fall_f;
+  peak_shape(true, peak_t, acc_t, rise_t, fall_t);
+  peak_shape(false, peak_f, acc_f, rise_f, fall_f);
+  // Truncated: still accelerating hard just before the peak (a complete sin^2 ramp has zero
+  // acceleration at its end); symmetric (the braking mirrors the rise) in both cases.
+  EXPECT_GT(acc_t, 0.5);  // fraction of the ramp's largest acceleration, ~6 ms before the peak
+  EXPECT_LT(std::abs(acc_f), 0.3);
+  EXPECT_NEAR(rise_t, fall_t, 2.5 * 0.004);
+  EXPECT_NEAR(rise_f, fall_f, 2.5 * 0.004);
+  EXPECT_LT(peak_t, 1000.0);
+  EXPECT_LT(peak_f, 1000.0);
 }

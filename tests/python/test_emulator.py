@@ -137,3 +137,22 @@ def test_fidelity_bench_on_an_unseen_folder(shared, tmp_path):
     assert float(lines["v1000_fine.csv"][4]) < 10.0, lines
     for l in lines.values():
         assert float(l[5]) < 0.5, l
+
+
+def test_profile_servo_model_and_ramp_law_are_exposed(abb):
+    prof = core.ControllerProfile.for_robot(abb)
+    # The shipped ABB profile: deflection servo model and the ramp law measured on the logs.
+    assert prof.servo_model == core.ServoModel.Deflection
+    assert prof.ramp_by_speed_change and prof.brake_only_to_stop and prof.ramp_truncation
+    assert np.all(np.asarray(prof.servo_compliance_s2) > 0)
+    # Switching to the low-pass model changes the emulated joints but not the reference.
+    prog, _ = line_program(abb, Q0, [(0, 400, 0)], core.abb_speed("v1000"), core.abb_zone("fine"))
+    low = core.ControllerProfile.for_robot(abb)
+    low.servo_model = core.ServoModel.LowPass
+    a = core.Controller(abb, "paint_gun").run(prog)
+    b = core.Controller(abb, core.program_tool(abb, prog), low).run(prog)
+    assert not np.allclose(np.asarray(a.q)[: len(b.q)], np.asarray(b.q)[: len(a.q)])
+    with pytest.raises(ValueError, match="compliance_s2"):
+        bad = core.ControllerProfile.for_robot(abb)
+        bad.servo_compliance_s2 = np.full(6, -1.0)
+        bad.check()

@@ -47,8 +47,13 @@ EmulationResult Controller::run(const Program& program, const EmulationOptions& 
       throw InvalidInputError(where + ": a tool change inside a program (tool '" + pr.tool + "') is not supported");
     PlannedMove m;
     m.primitive = static_cast<int>(k);
-    m.semantics = profile_.vendor == ControllerVendor::Abb ? abb_semantics(pr.speed, pr.zone, profile_, where)
-                                                          : fanuc_semantics(pr.speed, pr.zone, profile_, where);
+    // Speed and zone are checked and translated once per distinct pair (programs repeat them).
+    if (k > 0 && pr.speed == program.primitives[k - 1].speed && pr.zone == program.primitives[k - 1].zone) {
+      m.semantics = moves.back().semantics;
+    } else {
+      m.semantics = profile_.vendor == ControllerVendor::Abb ? abb_semantics(pr.speed, pr.zone, profile_, where)
+                                                            : fanuc_semantics(pr.speed, pr.zone, profile_, where);
+    }
     if (pr.target.joints_rad) {
       m.target_joints = *pr.target.joints_rad;
       m.has_target_joints = true;
@@ -106,8 +111,7 @@ EmulationResult Controller::run(const Program& program, const EmulationOptions& 
   std::vector<Vector6d> qs = qr;
   if (opt.dynamics) {
     long offset = 0;
-    qs = track_reference(qr, dt_ctrl, profile_.servo_natural_frequency_rad_s, profile_.servo_damping,
-                         profile_.servo_delay_s, opt.settle_position_tol_rad, offset);
+    qs = track_reference(qr, dt_ctrl, ServoResponse::of(profile_), opt.settle_position_tol_rad, offset);
     // Re-index the reference and primitive to the output grid (sample i = reference time i - offset).
     std::vector<Vector6d> qr2(qs.size());
     std::vector<int> pr2(qs.size());

@@ -80,6 +80,8 @@ void ControllerProfile::check() const {
   nonneg(cnt_blend_time_s, "cnt_blend_time_s");
   nonneg(cnt_speed_exponent, "cnt_speed_exponent");
   for (int j = 0; j < 6; ++j) {
+    if (!(servo_compliance_s2[j] >= 0 && servo_compliance_s2[j] <= 0.1))
+      throw InvalidInputError("controller profile: servo.compliance_s2 must be in [0, 0.1] s^2");
     if (!(servo_delay_s[j] >= 0 && servo_delay_s[j] <= 1.0))
       throw InvalidInputError("controller profile: servo.delay_s must be in [0, 1] s");
     if (!(servo_natural_frequency_rad_s[j] >= 0 && servo_natural_frequency_rad_s[j] <= 2000.0))
@@ -118,6 +120,18 @@ ControllerProfile ControllerProfile::load(const std::string& file) {
   p.ramp_time_s = number(tl, "ramp_time_s", p.ramp_time_s, file, "time_law");
   p.ramp_time_per_speed_s = number(tl, "ramp_time_per_speed_s", p.ramp_time_per_speed_s, file, "time_law");
   p.brake_time_factor = number(tl, "brake_time_factor", p.brake_time_factor, file, "time_law");
+  auto flag = [&](const YAML::Node& parent, const char* key, bool fallback, const char* section) {
+    const YAML::Node v = parent[key];
+    if (!v) return fallback;
+    try {
+      return v.as<bool>();
+    } catch (const YAML::Exception&) {
+      throw RobotModelError(file + ": " + section + "." + key + " must be true or false");
+    }
+  };
+  p.ramp_by_speed_change = flag(tl, "ramp_by_speed_change", p.ramp_by_speed_change, "time_law");
+  p.brake_only_to_stop = flag(tl, "brake_only_to_stop", p.brake_only_to_stop, "time_law");
+  p.ramp_truncation = flag(tl, "ramp_truncation", p.ramp_truncation, "time_law");
   p.max_mean_acceleration_mm_s2 = number(tl, "max_mean_acceleration_mm_s2", p.max_mean_acceleration_mm_s2, file, "time_law");
   p.max_normal_acceleration_mm_s2 = number(tl, "max_normal_acceleration_mm_s2", p.max_normal_acceleration_mm_s2, file, "time_law");
   p.fine_pass_speed_fraction = number(tl, "fine_pass_speed_fraction", p.fine_pass_speed_fraction, file, "time_law");
@@ -132,6 +146,13 @@ ControllerProfile ControllerProfile::load(const std::string& file) {
   p.cnt_blend_time_s = number(bl, "cnt_blend_time_s", p.cnt_blend_time_s, file, "blend");
   p.cnt_speed_exponent = number(bl, "cnt_speed_exponent", p.cnt_speed_exponent, file, "blend");
   const YAML::Node sv = section("servo");
+  if (sv["model"]) {
+    const std::string m = sv["model"].as<std::string>();
+    if (m == "lowpass") p.servo_model = ServoModel::LowPass;
+    else if (m == "deflection") p.servo_model = ServoModel::Deflection;
+    else throw RobotModelError(file + ": servo.model must be 'lowpass' or 'deflection', not '" + m + "'");
+  }
+  p.servo_compliance_s2 = vector6(sv, "compliance_s2", p.servo_compliance_s2, file, "servo");
   p.servo_natural_frequency_rad_s = vector6(sv, "natural_frequency_rad_s", p.servo_natural_frequency_rad_s, file, "servo");
   p.servo_damping = vector6(sv, "damping", p.servo_damping, file, "servo");
   p.servo_delay_s = vector6(sv, "delay_s", p.servo_delay_s, file, "servo");

@@ -14,6 +14,15 @@ constexpr double kNodeSpacingMm = 4.0;
 constexpr double kMinBlendNodes = 5;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kMinSpeedMmS = 1e-2;  // below this the path is treated as blocked (singular)
+// Ramps by speed change: small changes (ripples along a limit curve, shallow dips) are planned as a
+// change of at least this fraction of the ramp's top speed.  The logs show changes of 40-100 %; the
+// law T(dv) would give a vanishing acceleration for dv -> 0 and the planning iteration would not settle.
+constexpr double kMinPlannedChange = 0.5;
+// Planning passes with ramp accelerations updated from the previous pass's ramps.  The update is a
+// contraction for an isolated peak (16 -> 793 -> 701 -> 674 -> 667 mm/s between the fine points of a
+// v1000 program; fixed point 665), but on dense corner sequences a ramp can switch between two shapes
+// from one pass to the next, so the number of passes is fixed (deterministic, bounded cost).
+constexpr int kRampPasses = 2;
 }  // namespace
 
 double ramp_duration(const ControllerProfile& p, double v_mm_s, bool braking) {
@@ -202,88 +211,194 @@ TimeLaw::TimeLaw(const Path& path, const RobotModel& robot, const ControllerProf
     }
   };
 
-  // 4. Forward / backward passes in v^2.  cap_f[i+1]: the forward ramp was cut by the node's limit
-  // (the ramp ends inside the cell, then cruises); cap_b[i]: likewise for the backward pass.
-  v_.assign(N, 0.0);
-  std::vector<double> v2(N);
-  std::vector<char> cap_f(N, 0), cap_b(N, 0);
-  for (int i = 0; i < N; ++i) v2[i] = vlim_[i] * vlim_[i];
-  v2[0] = 0.0;
-  for (int i = 0; i + 1 < N; ++i) {
-    double lo, hi;
-    joint_acc_bounds(i, std::sqrt(v2[i]), lo, hi);
-    const double a = std::max(0.0, std::min(acc[i], hi));
-    const double reach = v2[i] + 2.0 * a * (s_[i + 1] - s_[i]);
-    if (reach > v2[i + 1]) {
-      cap_f[i + 1] = a == acc[i];
-    } else {
-      v2[i + 1] = reach;
-    }
-  }
-  for (int i = N - 1; i > 0; --i) {
-    double lo, hi;
-    joint_acc_bounds(i, std::sqrt(v2[i]), lo, hi);
-    const double a = std::max(0.0, std::min(dec[i - 1], -lo));
-    const double reach = v2[i] + 2.0 * a * (s_[i] - s_[i - 1]);
-    if (reach > v2[i - 1]) {
-      cap_b[i - 1] = a == dec[i - 1];
-    } else {
-      v2[i - 1] = reach;
-      cap_f[i - 1] = 0;
-    }
-  }
-  for (int i = 0; i < N; ++i) v_[i] = std::sqrt(std::max(0.0, v2[i]));
-
-  // 5. Cells (constant acceleration), split where a ramp ends or starts inside a cell, then runs of
-  // ramp cells merged and reshaped to sin^2.
+  // 4. Forward / backward passes in v^2, then cells (constant acceleration, split where a ramp ends or
+  // starts inside a cell).  With ramp_by_speed_change the ramp of a speed change dv lasts T(dv), so
+  // the accelerations depend on the ramps' own end speeds: iterate passes and ramp accelerations to
+  // the fixed point (a contraction: a few passes).
   struct Cell {
     double s0, s1, v0, v1;
     int cls;  // +1 acceleration ramp, -1 braking ramp, 0 other
     double ramp;
   };
   std::vector<Cell> cells;
-  cells.reserve(N + 16);
-  const double rel = 1e-6;
-  for (int i = 0; i + 1 < N; ++i) {
-    const double ds = s_[i + 1] - s_[i];
-    if (ds <= 0) continue;
-    const double a = (v2[i + 1] - v2[i]) / (2.0 * ds);
-    if (a > 0 && std::abs(a - acc[i]) <= rel * acc[i]) {
-      cells.push_back({s_[i], s_[i + 1], v_[i], v_[i + 1], 1, acc[i]});
-    } else if (a < 0 && std::abs(-a - dec[i]) <= rel * dec[i]) {
-      cells.push_back({s_[i], s_[i + 1], v_[i], v_[i + 1], -1, dec[i]});
-    } else if (a > 0 && a < acc[i] && cap_f[i + 1]) {
-      const double sm = s_[i] + (v2[i + 1] - v2[i]) / (2.0 * acc[i]);
-      cells.push_back({s_[i], sm, v_[i], v_[i + 1], 1, acc[i]});
-      if (s_[i + 1] > sm) cells.push_back({sm, s_[i + 1], v_[i + 1], v_[i + 1], 0, 0.0});
-    } else if (a < 0 && -a < dec[i] && cap_b[i]) {
-      const double sm = s_[i + 1] - (v2[i] - v2[i + 1]) / (2.0 * dec[i]);
-      if (sm > s_[i]) cells.push_back({s_[i], sm, v_[i], v_[i], 0, 0.0});
-      cells.push_back({std::max(sm, s_[i]), s_[i + 1], v_[i], v_[i + 1], -1, dec[i]});
-    } else {
-      cells.push_back({s_[i], s_[i + 1], v_[i], v_[i + 1], 0, 0.0});
+  std::vector<int> cell_node;  // node whose acc/dec each cell used
+  // A ramp run: consecutive ramp cells [c, e) of one sign, from v_a to v_b.  v_t is the speed the ramp
+  // was planned toward: v_b for a complete ramp; above v_b for an acceleration cut short by the next
+  // braking (a peak between two slow points), whose braking then mirrors it (profile.ramp_truncation).
+  struct Run {
+    int c, e, cls;
+    double va, vb, vt;
+  };
+  auto find_runs = [&]() {
+    std::vector<Run> runs;
+    const int nc = static_cast<int>(cells.size());
+    for (int c = 0; c < nc;) {
+      if (cells[c].cls == 0) {
+        ++c;
+        continue;
+      }
+      int e = c + 1;
+      while (e < nc && cells[e].cls == cells[c].cls) ++e;
+      Run r{c, e, cells[c].cls, cells[c].v0, cells[e - 1].v1, 0.0};
+      r.vt = r.cls > 0 ? r.vb : r.va;
+      if (profile.ramp_truncation) {
+        if (r.cls > 0 && e < nc && cells[e].cls < 0) {
+          // Heading for the programmed speed where the path allows it there (not where the robot's
+          // limits set the speed, e.g. vmax programs); a peak that reaches it is a complete ramp.
+          const int ip = cell_node[e - 1];
+          const double vl = std::max(vlim_[ip], vlim_[std::min(ip + 1, N - 1)]);
+          const double v_prog = sem[ip]->tcp_speed_mm_s;
+          if (vl >= 0.999 * v_prog && r.vb < 0.95 * v_prog) r.vt = v_prog;
+        } else if (r.cls < 0 && !runs.empty() && runs.back().cls > 0 && runs.back().e == c) {
+          r.vt = std::max(r.va, runs.back().vt);
+        }
+      }
+      runs.push_back(r);
+      c = e;
     }
+    return runs;
+  };
+  v_.assign(N, 0.0);
+  std::vector<double> v2(N);
+  std::vector<char> cap_f(N, 0), cap_b(N, 0);
+  const bool iterate = profile.ramp_by_speed_change || profile.brake_only_to_stop || profile.ramp_truncation;
+  const double rel = 1e-6;
+  for (int iter = 0;; ++iter) {
+    std::fill(cap_f.begin(), cap_f.end(), 0);
+    std::fill(cap_b.begin(), cap_b.end(), 0);
+    for (int i = 0; i < N; ++i) v2[i] = vlim_[i] * vlim_[i];
+    v2[0] = 0.0;
+    for (int i = 0; i + 1 < N; ++i) {
+      double lo, hi;
+      joint_acc_bounds(i, std::sqrt(v2[i]), lo, hi);
+      const double a = std::max(0.0, std::min(acc[i], hi));
+      const double reach = v2[i] + 2.0 * a * (s_[i + 1] - s_[i]);
+      if (reach > v2[i + 1]) {
+        cap_f[i + 1] = a == acc[i];
+      } else {
+        v2[i + 1] = reach;
+      }
+    }
+    for (int i = N - 1; i > 0; --i) {
+      double lo, hi;
+      joint_acc_bounds(i, std::sqrt(v2[i]), lo, hi);
+      const double a = std::max(0.0, std::min(dec[i - 1], -lo));
+      const double reach = v2[i] + 2.0 * a * (s_[i] - s_[i - 1]);
+      if (reach > v2[i - 1]) {
+        cap_b[i - 1] = a == dec[i - 1];
+      } else {
+        v2[i - 1] = reach;
+        cap_f[i - 1] = 0;
+      }
+    }
+    for (int i = 0; i < N; ++i) v_[i] = std::sqrt(std::max(0.0, v2[i]));
+    cells.clear();
+    cells.reserve(N + 16);
+    cell_node.clear();
+    cell_node.reserve(N + 16);
+    for (int i = 0; i + 1 < N; ++i) {
+      const double ds = s_[i + 1] - s_[i];
+      if (ds <= 0) continue;
+      const double a = (v2[i + 1] - v2[i]) / (2.0 * ds);
+      const std::size_t before = cells.size();
+      if (a > 0 && std::abs(a - acc[i]) <= rel * acc[i]) {
+        cells.push_back({s_[i], s_[i + 1], v_[i], v_[i + 1], 1, acc[i]});
+      } else if (a < 0 && std::abs(-a - dec[i]) <= rel * dec[i]) {
+        cells.push_back({s_[i], s_[i + 1], v_[i], v_[i + 1], -1, dec[i]});
+      } else if (a > 0 && a < acc[i] && cap_f[i + 1]) {
+        const double sm = s_[i] + (v2[i + 1] - v2[i]) / (2.0 * acc[i]);
+        cells.push_back({s_[i], sm, v_[i], v_[i + 1], 1, acc[i]});
+        if (s_[i + 1] > sm) cells.push_back({sm, s_[i + 1], v_[i + 1], v_[i + 1], 0, 0.0});
+      } else if (a < 0 && -a < dec[i] && cap_b[i]) {
+        const double sm = s_[i + 1] - (v2[i] - v2[i + 1]) / (2.0 * dec[i]);
+        if (sm > s_[i]) cells.push_back({s_[i], sm, v_[i], v_[i], 0, 0.0});
+        cells.push_back({std::max(sm, s_[i]), s_[i + 1], v_[i], v_[i + 1], -1, dec[i]});
+      } else {
+        cells.push_back({s_[i], s_[i + 1], v_[i], v_[i + 1], 0, 0.0});
+      }
+      cell_node.resize(cells.size(), i);
+      (void)before;
+    }
+    // A peak between an acceleration and a braking lies inside one cell: split it at the peak speed
+    // (accelerate at the ramp's rate, then brake at the braking's) instead of a linear speed change.
+    for (std::size_t k = 1; k + 1 < cells.size(); ++k) {
+      const Cell& pc = cells[k - 1];
+      const Cell& nc1 = cells[k + 1];
+      const Cell cl = cells[k];
+      if (cl.cls != 0 || pc.cls != 1 || nc1.cls != -1) continue;
+      const double ds = cl.s1 - cl.s0, a1 = pc.ramp, a2 = nc1.ramp;
+      const double vp2 = (a2 * cl.v0 * cl.v0 + a1 * cl.v1 * cl.v1 + 2.0 * a1 * a2 * ds) / (a1 + a2);
+      const double d1 = (vp2 - cl.v0 * cl.v0) / (2.0 * a1);
+      if (!(d1 > 0 && d1 < ds)) continue;
+      const double vp = std::sqrt(vp2);
+      cells[k] = {cl.s0, cl.s0 + d1, cl.v0, vp, 1, a1};
+      cells.insert(cells.begin() + static_cast<long>(k) + 1, Cell{cl.s0 + d1, cl.s1, vp, cl.v1, -1, a2});
+      cell_node.insert(cell_node.begin() + static_cast<long>(k) + 1, cell_node[k]);
+      ++k;
+    }
+    if (!iterate || iter >= kRampPasses) break;
+    // Ramp accelerations from each ramp run's planned speed change.
+    double change = 0.0;
+    for (const Run& r : find_runs()) {
+      const double v_lo = r.cls > 0 ? r.va : r.vb;
+      const bool to_stop = r.cls < 0 && r.vb <= 1e-6;
+      const double f = r.cls < 0 && (to_stop || !profile.brake_only_to_stop) ? profile.brake_time_factor : 1.0;
+      // The speed change the ramp is planned for: its own (ramp_by_speed_change), or 0 -> the
+      // programmed speed of each node's move.
+      for (int k = r.c; k < r.e; ++k) {
+        std::vector<double>& dst = r.cls > 0 ? acc : dec;
+        const int i = cell_node[k];
+        const double plan_dv = profile.ramp_by_speed_change
+                                   ? std::max(r.vt - v_lo, kMinPlannedChange * std::max(r.vt, std::max(r.va, r.vb)))
+                                   : std::max(sem[i]->tcp_speed_mm_s, 1e-3);
+        const double a_new = std::min(plan_dv / (ramp_duration(profile, plan_dv, false) * f),
+                                      profile.max_mean_acceleration_mm_s2 / f);
+        change = std::max(change, std::abs(dst[i] - a_new) / a_new);
+        dst[i] = a_new;
+      }
+    }
+    if (change < 1e-3) break;
   }
+
+  // 5. Runs of ramp cells reshaped to sin^2 ramps (a truncated one: the first part of a full ramp
+  // v_a -> v_t, or for braking the mirror image), keeping each run's distance.
   double t = 0.0;
   const int nc = static_cast<int>(cells.size());
+  const std::vector<Run> runs = find_runs();
+  std::size_t next_run = 0;
   for (int c = 0; c < nc;) {
     const Cell& cl = cells[c];
     const double ds = cl.s1 - cl.s0;
     if (cl.cls != 0) {
-      int e = c + 1;
-      while (e < nc && cells[e].cls == cl.cls && cells[e].ramp == cl.ramp) ++e;
+      while (next_run < runs.size() && runs[next_run].c < c) ++next_run;
+      const Run& r = runs[next_run];
       Segment sg;
       sg.sine = true;
       sg.t0 = t;
       sg.s0 = cl.s0;
-      sg.v0 = cl.v0;
-      sg.v1 = cells[e - 1].v1;
-      const double T = 2.0 * (cells[e - 1].s1 - cl.s0) / (sg.v0 + sg.v1);
-      sg.t1 = t + T;
-      sg.a = (sg.v1 - sg.v0) / T;
+      sg.v0 = r.va;
+      sg.v1 = r.vb;
+      sg.decreasing = r.cls < 0;
+      sg.v_lo = r.cls > 0 ? r.va : r.vb;
+      sg.v_top = std::max(r.vt, r.cls > 0 ? r.vb : r.va);
+      // Fraction of the full ramp that the run covers, and its time fraction e = tau_e / T.
+      const double full = sg.v_top - sg.v_lo;
+      const double frac = full > 0 ? std::clamp(std::abs(r.vb - r.va) / full, 0.0, 1.0) : 1.0;
+      const double e_frac = 2.0 / M_PI * std::asin(std::sqrt(frac));
+      // Distance of the shape per unit T: v_lo e + full (e / 2 - sin(pi e) / (2 pi)).
+      const double per_T = sg.v_lo * e_frac + full * (0.5 * e_frac - std::sin(M_PI * e_frac) / (2.0 * M_PI));
+      const double D = cells[r.e - 1].s1 - cl.s0;
+      const double T = per_T > 0 ? D / per_T : 2.0 * D / std::max(r.va + r.vb, 1e-9);
+      sg.T_full = T;
+      sg.t1 = t + e_frac * T;
+      {
+        const double te = e_frac * T;
+        sg.dist_te = sg.v_lo * te + full * (0.5 * te - T / (2.0 * M_PI) * std::sin(M_PI * te / T));
+      }
+      sg.a = (sg.v1 - sg.v0) / std::max(e_frac * T, 1e-12);
       segs_.push_back(sg);
-      t += T;
-      c = e;
+      t = sg.t1;
+      c = r.e;
       continue;
     }
     const double vs = cl.v0 + cl.v1;
@@ -368,11 +483,15 @@ void TimeLaw::evaluate(double t, double& s, double& v) const {
   const Segment& g = segs_[c];
   const double tau = t - g.t0;
   if (g.sine) {
-    const double T = g.t1 - g.t0;
-    const double dv = g.v1 - g.v0;
-    s = g.s0 + g.v0 * tau + dv * (0.5 * tau - T / (2.0 * M_PI) * std::sin(M_PI * tau / T));
-    const double sn = std::sin(0.5 * M_PI * tau / T);
-    v = g.v0 + dv * sn * sn;
+    // v = v_lo + (v_top - v_lo) sin^2(pi u / 2T), u = time from the low-speed end of the full ramp.
+    const double T = g.T_full, full = g.v_top - g.v_lo;
+    const double te = g.t1 - g.t0;
+    const double u = g.decreasing ? te - tau : tau;
+    // One sincos: sin(pi u / T) = 2 sin(pi u / 2T) cos(pi u / 2T).
+    const double sn = std::sin(0.5 * M_PI * u / T), cs = std::cos(0.5 * M_PI * u / T);
+    const double d_u = g.v_lo * u + full * (0.5 * u - T / M_PI * sn * cs);
+    s = g.decreasing ? g.s0 + g.dist_te - d_u : g.s0 + d_u;
+    v = g.v_lo + full * sn * sn;
   } else {
     s = g.s0 + g.v0 * tau + 0.5 * g.a * tau * tau;
     v = g.v0 + g.a * tau;

@@ -13,6 +13,12 @@ namespace curvetrack::controller {
 
 enum class ControllerVendor { Abb, Fanuc };
 
+/// How the logged joints follow the controller's reference (servo.hpp).
+enum class ServoModel {
+  LowPass,     ///< each joint a delay-compensated second-order low-pass of its reference
+  Deflection,  ///< the reference plus a compliance times the (filtered) joint acceleration
+};
+
 struct ControllerProfile {
   ControllerVendor vendor = ControllerVendor::Abb;
   std::string name;     ///< e.g. "abb_irc5"
@@ -33,6 +39,18 @@ struct ControllerProfile {
   double ramp_time_per_speed_s = 0.072;  ///< s per (m/s)
   /// Braking ramps last this factor longer than acceleration ramps.
   double brake_time_factor = 1.27;
+  /// true: a ramp changing the speed by dv lasts ramp_time_s + ramp_time_per_speed_s * dv (speed dips
+  /// at corners and passes through fine points ramp faster than the start, as in the ABB logs);
+  /// false: every ramp uses the mean acceleration v_prog / T(v_prog) of the programmed speed.
+  bool ramp_by_speed_change = false;
+  /// true: brake_time_factor applies only to ramps that end at a standstill (ABB logs: the dips at
+  /// corners and fine passes are symmetric, the final stop is longer).
+  bool brake_only_to_stop = false;
+  /// true: an acceleration cut short by the next braking (a peak between slow points) follows the
+  /// first part of the full ramp toward the programmed speed, and the braking mirrors it (ABB logs:
+  /// 16 -> 672 -> 16 mm/s between fine points of a v1000 program, 0.13 s each way); false: every ramp
+  /// run is reshaped into a complete sin^2 ramp between its own end speeds.
+  bool ramp_truncation = false;
   /// Cap on the mean tangential acceleration of a ramp (mm/s^2); the sin^2 peak is pi/2 times this.
   double max_mean_acceleration_mm_s2 = 8100.0;
   /// Cap on the TCP normal (centripetal) acceleration in corner paths (mm/s^2): gives the corner
@@ -73,6 +91,12 @@ struct ControllerProfile {
   /// reference: corners are cut a little more and straight lines bow in proportion to the joint
   /// accelerations (r''/w^2 in the quasi-static limit), with per-joint differences moving the TCP off
   /// the path; stops settle without overshoot for zeta >= 1.
+  ServoModel servo_model = ServoModel::LowPass;
+  /// Deflection model: x_j(t) = r_j(t - delay_j) + C_j * a_j(t - delay_j), a_j the joint acceleration of
+  /// the reference seen through the same second-order filter (natural frequency, damping; its group
+  /// delay compensated).  C_j (s^2) = servo_compliance_s2: joint deflection per joint acceleration.
+  /// The filter only shapes the deflection; the reference timing (ramps, dips) passes unchanged.
+  Vector6d servo_compliance_s2 = Vector6d::Zero();
   Vector6d servo_natural_frequency_rad_s = Vector6d::Zero();
   Vector6d servo_damping = Vector6d::Ones();
   Vector6d servo_delay_s = Vector6d::Zero();

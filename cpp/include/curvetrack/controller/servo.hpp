@@ -1,27 +1,42 @@
 // Servo tracking model: the logged joints as a function of the controller's reference joints.
 //
-// Per joint a second-order low-pass x'' = w^2 (r - x) - 2 zeta w x' (integrated with semi-implicit
-// Euler on 8 sub-steps per sample, the reference linear in between), read ahead by its group delay
-// 2 zeta / w (the controller's feed-forward compensates the servo lag) and then delayed by the net
-// delay:  x_j(t) = LPF_j[r_j](t + 2 zeta_j / w_j - delay_j).  In the quasi-static limit this is
-// r(t - delay) + r''/w^2: paths bow in proportion to the joint accelerations, and corners passed
-// faster than ~1/w are cut further (the filter rounds them); stops settle without overshoot.
+// Two forms (ControllerProfile::servo_model):
+//  * LowPass: per joint a second-order low-pass x'' = w^2 (r - x) - 2 zeta w x' (stepped exactly
+//    per sample for an input linear in between), read ahead by its group delay
+//    2 zeta / w (the controller's feed-forward compensates the servo lag), then delayed by the net
+//    delay: x_j(t) = LPF_j[r_j](t + 2 zeta_j / w_j - delay_j).  Quasi-statically r + (2 zeta^2 - 1) r''/w^2;
+//    it also smooths the timing (ramps, speed dips at fine points).
+//  * Deflection: x_j(t) = r_j(t - delay_j) + C_j a_j(t - delay_j), a_j = the reference's joint
+//    acceleration through the same filter (group delay compensated).  The deviation from the path is
+//    proportional to the joint accelerations (what a linear regression of the recorded path
+//    deviation finds: straight lines bow with v^2, ramps and corners push the TCP along the
+//    acceleration); the filter keeps short acceleration pulses from giving full deflection, and the
+//    reference timing passes unchanged.
 #pragma once
 
 #include <vector>
 
+#include "curvetrack/controller/profile.hpp"
 #include "curvetrack/types.hpp"
 
 namespace curvetrack::controller {
 
+struct ServoResponse {
+  ServoModel model = ServoModel::LowPass;
+  Vector6d compliance_s2 = Vector6d::Zero();         ///< Deflection: C_j (s^2)
+  Vector6d natural_frequency_rad_s = Vector6d::Zero();  ///< 0 = ideal (LowPass) / unfiltered (Deflection)
+  Vector6d damping = Vector6d::Ones();
+  Vector6d delay_s = Vector6d::Zero();
+
+  static ServoResponse of(const ControllerProfile& p);
+};
+
 /// Reference samples r[k] at t = k * dt (held before 0 and after the end).  Returns the tracked joints
 /// on the same grid: element i is at reference time (i - offset) * dt, element 0 being the last sample
-/// still at the start state (the read-ahead output may leave it before the reference does, offset >= 0),
+/// still at the start state (a read-ahead output may leave it before the reference does, offset >= 0),
 /// and the output runs on until every joint is within `settle_tol_rad` of the final reference (at most
-/// 5 s more; the last sample is then set to the final reference).  w = 0: that joint tracks ideally
-/// (only the delay applies).
-std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r, double dt, const Vector6d& natural_frequency_rad_s,
-                                      const Vector6d& damping, const Vector6d& delay_s, double settle_tol_rad,
-                                      long& offset);
+/// 5 s more; the last sample is then set to the final reference).
+std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r, double dt, const ServoResponse& servo,
+                                      double settle_tol_rad, long& offset);
 
 }  // namespace curvetrack::controller

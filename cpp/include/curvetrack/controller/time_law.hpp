@@ -42,8 +42,11 @@ class TimeLaw {
  private:
   struct Segment {
     double t0 = 0, t1 = 0, s0 = 0, v0 = 0, a = 0;  // constant acceleration: s0 + v0 tau + a tau^2 / 2
-    bool sine = false;                               // sin^2 ramp v0 -> v1 over T = t1 - t0
+    bool sine = false;  // sin^2 ramp v0 -> v1: part of a full ramp v_lo -> v_top of duration T_full
     double v1 = 0;
+    bool decreasing = false;  // braking: the mirror image (time runs from the high-speed end)
+    double v_lo = 0, v_top = 0, T_full = 0;
+    double dist_te = 0;  // distance of the full ramp's first t1 - t0 seconds (braking: mirrored)
   };
   std::vector<Segment> segs_;
   std::vector<double> s_, vlim_, v_;
