@@ -9,7 +9,10 @@ Curves (ABB IRB 6640 with the paint gun):
 * the RobotStudio blade recording (rsdata/blade: its own resolved path).
 Prints, per threshold: greedy segments by type, max error, fitting time (C++, one core); the max error
 of as many equally spaced MoveL; the smallest equal N that reaches the greedy max error.  The fitting
-time target is <= 1 s for curve1 at 50,000 points.
+time target is <= 1 s for curve1 at 50,000 points.  Then the low-speed execution check: the greedy
+programs at v50 / z1 (extended 20 mm at both ends) run through the controller emulator, reference path
+and servo model, with and without the widened orientation zones (ProgramOptions.smooth_orientation):
+the executed max position error against the fit's.
 
     PYTHONPATH=build/<name>-stage .venv/bin/python bench/fitting.py [--shared /work/shared]
 """
@@ -24,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 import curvetrack as ct
-from curvetrack import fitting
+from curvetrack import _core, fitting
 from curvetrack._core import redundancy
 
 THRESHOLDS_MM = (0.02, 0.05, 0.1, 0.3)
@@ -85,7 +88,7 @@ def optimised(curve, robot, tool, T, branch):
     return placed, res.joints
 
 
-def compare(title, fitter):
+def compare(title, fitter, execution=None):
     s = fitter.arc_length_mm
     print(f"\n== {title}: {fitter.size} points, {s[-1]:.1f} mm")
     print("  threshold | greedy: segs (L/C/J)   max err   fit time | same N equal MoveL | equal N for greedy max")
@@ -109,6 +112,31 @@ def compare(title, fitter):
         e = fitting.fit_equal_spacing(fitter, len(g)).report
         print(f"  greedy at {thr:.2f} mm: {len(g)} segments, max {g.max_position_error_mm:.3f} mm; "
               f"{len(g)} equal MoveL leave {e.max_position_error_mm:.3f} mm")
+    if execution is not None:
+        low_speed_execution(fitter, *execution)
+
+
+def low_speed_execution(fitter, robot, tool, P, N):
+    """Fit at v50 / z1, run through the emulator (reference and servo model), compare max errors."""
+    ctl = _core.Controller(robot, tool)
+    ev = ct.TrackingEvaluator(np.asarray(P), np.asarray(N))
+    kin = ct.Kinematics(robot, tool)
+    print("  v50 / z1 execution | smooth_orientation | max rate jump | predicted | reference | servo model")
+    for thr in (0.02, 0.1):
+        for smooth in (True, False):
+            g = fitting.fit_greedy(fitter, fitting.FitThresholds(thr, math.radians(3.0)), speed=ct.abb_speed("v50"),
+                                   zone=ct.abb_zone("z1"), smooth_orientation=smooth)
+            try:
+                prog = fitting.extend_program(g.program, robot, tool, 20.0, 20.0)
+                out = []
+                for dyn in (False, True):
+                    run = ctl.run(prog, dynamics=dyn)
+                    out.append(ev.evaluate(kin, np.asarray(run.t), np.asarray(run.q)).summary.max_position_error_mm)
+            except ct.Error as e:  # e.g. an extension leaving the workspace: report and go on
+                print(f"  threshold {thr:5.3f} mm | {str(smooth):5s} | not run: {str(e)[:100]}")
+                continue
+            print(f"  threshold {thr:5.3f} mm | {str(smooth):5s} | {math.degrees(g.report.max_orientation_rate_jump_rad_mm):.3f} deg/mm | "
+                  f"{g.report.max_position_error_mm:.4f} mm | {out[0]:.4f} mm | {out[1]:.4f} mm")
 
 
 def placements(curve, robot, tool, optimize_time_s):
@@ -154,7 +182,7 @@ def main():
     for name, curve in curves:
         print(f"\n#### {name}")
         for label, P, N, Q in placements(curve, robot, tool, args.optimize_time):
-            compare(f"{name}, {label}", fitting.PathFitter(robot, tool, P, N, Q))
+            compare(f"{name}, {label}", fitting.PathFitter(robot, tool, P, N, Q), (robot, tool, P, N))
     rs = shared / "rsdata" / "blade"
     if (rs / "curve_js.csv").exists():
         P, N, Q = fitting.read_resolved_path(rs)

@@ -84,7 +84,11 @@ void init_fitting(py::module_& parent) {
       .def_readonly("max_position_error_mm", &SegmentReport::max_position_error_mm)
       .def_readonly("max_normal_error_rad", &SegmentReport::max_normal_error_rad)
       .def_readonly("mean_position_error_mm", &SegmentReport::mean_position_error_mm)
-      .def_readonly("within_thresholds", &SegmentReport::within_thresholds);
+      .def_readonly("within_thresholds", &SegmentReport::within_thresholds)
+      .def_readonly("orientation_rate_rad_mm", &SegmentReport::orientation_rate_rad_mm)
+      .def_readonly("orientation_rate_jump_rad_mm", &SegmentReport::orientation_rate_jump_rad_mm)
+      .def_readonly("orientation_zone_mm", &SegmentReport::orientation_zone_mm)
+      .def_readonly("orientation_blend_deviation_rad", &SegmentReport::orientation_blend_deviation_rad);
 
   py::class_<FitReport>(m, "FitReport", "Segments by type, max and mean fit errors, per-point errors")
       .def_readonly("segments", &FitReport::segments)
@@ -100,6 +104,7 @@ void init_fitting(py::module_& parent) {
       .def_readonly("normal_error_rad", &FitReport::normal_error_rad)
       .def_readonly("candidate_evaluations", &FitReport::candidate_evaluations)
       .def_readonly("fit_time_s", &FitReport::fit_time_s)
+      .def_readonly("max_orientation_rate_jump_rad_mm", &FitReport::max_orientation_rate_jump_rad_mm)
       .def("__len__", &FitReport::size)
       .def("__repr__", [](const FitReport& r) {
         return "FitReport(" + std::to_string(r.size()) + " segments: " + std::to_string(r.movel_count) + " MoveL, " +
@@ -113,52 +118,63 @@ void init_fitting(py::module_& parent) {
       .def_readonly("report", &FitResult::report)
       .def_readonly("fits", &FitResult::fits);
 
-  auto program_options = [](const std::optional<Speed>& speed, const std::optional<Zone>& zone, const std::string& tool) {
+  auto program_options = [](const std::optional<Speed>& speed, const std::optional<Zone>& zone, const std::string& tool,
+                            bool smooth_orientation, double orientation_zone_fraction) {
     ProgramOptions po;
     po.speed = speed;
     po.zone = zone;
     po.tool_name = tool;
+    po.smooth_orientation = smooth_orientation;
+    po.orientation_zone_fraction = orientation_zone_fraction;
     return po;
   };
+  const ProgramOptions po0;
 
   m.def("fit_greedy",
         [program_options](const PathFitter& f, const FitThresholds& thr, bool movel, bool movec, bool movej,
                           double min_movec, const std::optional<Speed>& speed, const std::optional<Zone>& zone,
-                          const std::string& tool_name) {
+                          const std::string& tool_name, bool smooth, double fraction, double min_segment) {
           GreedyOptions o;
+          o.min_segment_length_mm = min_segment;
           o.thresholds = thr;
           o.use_movel = movel;
           o.use_movec = movec;
           o.use_movej = movej;
           o.min_movec_length_mm = min_movec;
-          o.program = program_options(speed, zone, tool_name);
+          o.program = program_options(speed, zone, tool_name, smooth, fraction);
           py::gil_scoped_release release;
           return fit_greedy(f, o);
         },
         py::arg("fitter"), py::arg("thresholds") = FitThresholds(), py::arg("movel") = true, py::arg("movec") = true,
         py::arg("movej") = true, py::arg("min_movec_length_mm") = GreedyOptions().min_movec_length_mm,
         py::arg("speed") = std::nullopt, py::arg("zone") = std::nullopt, py::arg("tool_name") = "",
+        py::arg("smooth_orientation") = po0.smooth_orientation,
+        py::arg("orientation_zone_fraction") = po0.orientation_zone_fraction,
+        py::arg("min_segment_length_mm") = GreedyOptions().min_segment_length_mm,
         "Greedy MoveL/MoveC/MoveJ fitting of the whole path (see greedy_fitting.hpp)");
 
   m.def("fit_equal_spacing",
         [program_options](const PathFitter& f, Eigen::Index n, const std::optional<Speed>& speed,
-                          const std::optional<Zone>& zone, const std::string& tool_name) {
-          const ProgramOptions po = program_options(speed, zone, tool_name);
+                          const std::optional<Zone>& zone, const std::string& tool_name, bool smooth, double fraction) {
+          const ProgramOptions po = program_options(speed, zone, tool_name, smooth, fraction);
           py::gil_scoped_release release;
           return fit_equal_spacing(f, n, po);
         },
         py::arg("fitter"), py::arg("segments"), py::arg("speed") = std::nullopt, py::arg("zone") = std::nullopt,
-        py::arg("tool_name") = "", "N equally spaced MoveL between dense points");
+        py::arg("tool_name") = "", py::arg("smooth_orientation") = po0.smooth_orientation,
+        py::arg("orientation_zone_fraction") = po0.orientation_zone_fraction, "N equally spaced MoveL between dense points");
 
   m.def("fit_equal_spacing_for",
         [program_options](const PathFitter& f, const FitThresholds& thr, Eigen::Index max_segments,
-                          const std::optional<Speed>& speed, const std::optional<Zone>& zone, const std::string& tool_name) {
-          const ProgramOptions po = program_options(speed, zone, tool_name);
+                          const std::optional<Speed>& speed, const std::optional<Zone>& zone, const std::string& tool_name,
+                          bool smooth, double fraction) {
+          const ProgramOptions po = program_options(speed, zone, tool_name, smooth, fraction);
           py::gil_scoped_release release;
           return fit_equal_spacing_for(f, thr, max_segments, po);
         },
         py::arg("fitter"), py::arg("thresholds"), py::arg("max_segments") = 5000, py::arg("speed") = std::nullopt,
-        py::arg("zone") = std::nullopt, py::arg("tool_name") = "",
+        py::arg("zone") = std::nullopt, py::arg("tool_name") = "", py::arg("smooth_orientation") = po0.smooth_orientation,
+        py::arg("orientation_zone_fraction") = po0.orientation_zone_fraction,
         "The smallest number of equally spaced MoveL meeting the thresholds");
 
   m.def("extend_program",

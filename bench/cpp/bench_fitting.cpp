@@ -5,6 +5,7 @@
 // by the tool-roll solver.  The blade is the RobotStudio recording's resolved path (rsdata/blade).
 // Target: fitting curve 1 at 0.02 mm in <= 1 s.
 //   usage: bench_fitting [shared_dir]
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -85,6 +86,22 @@ void compare(const char* name, const PathFitter& F) {
     std::printf("  greedy at %.2f mm: %zu segments, max %.3f mm; %zu equal MoveL leave %.3f mm\n", thr, g.fits.size(),
                 g.report.max_position_error_mm, g.fits.size(),
                 fit_equal_spacing(F, static_cast<Eigen::Index>(g.fits.size())).report.max_position_error_mm);
+  }
+  // The published merge of segments shorter than 8 mm (GreedyOptions::min_segment_length_mm).
+  for (double thr : {0.02, 0.1}) {
+    GreedyOptions o;
+    o.thresholds.max_position_error_mm = thr;
+    const FitResult g = fit_greedy(F, o);
+    o.min_segment_length_mm = 8.0;
+    const double c0 = cpu_s();
+    const FitResult m = fit_greedy(F, o);
+    const double cpu = cpu_s() - c0;
+    double shortest = INFINITY, shortest_m = INFINITY;
+    for (const auto& f : g.fits) shortest = std::min(shortest, f.length_mm);
+    for (const auto& f : m.fits) shortest_m = std::min(shortest_m, f.length_mm);
+    std::printf("  merge < 8 mm at %.2f mm: %zu -> %zu segments (shortest %.1f -> %.1f mm), max %.4f -> %.4f mm, cpu %.3f s\n",
+                thr, g.fits.size(), m.fits.size(), shortest, shortest_m, g.report.max_position_error_mm,
+                m.report.max_position_error_mm, cpu);
   }
 }
 

@@ -76,6 +76,7 @@ def report_dict(report: FitReport) -> dict:
         "max_normal_error_deg": math.degrees(report.max_normal_error_rad),
         "mean_normal_error_deg": math.degrees(report.mean_normal_error_rad),
         "fit_time_s": report.fit_time_s,
+        "max_orientation_rate_jump_deg_mm": math.degrees(report.max_orientation_rate_jump_rad_mm),
     }
 
 

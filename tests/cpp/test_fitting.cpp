@@ -339,6 +339,39 @@ TEST(FittingGreedy, ProgramWaypointsMatchTheFitsAndConfigurations) {
   EXPECT_EQ(program_from_json(program_to_json(p)), p);
 }
 
+TEST(FittingGreedy, ShortSegmentsAreMergedWhenAsked) {
+  const PathFitter F(abb(), gun(), curve1_5000());
+  GreedyOptions o;
+  const FitResult r = fit_greedy(F, o);
+  double shortest = INFINITY;
+  for (const auto& f : r.fits) shortest = std::min(shortest, f.length_mm);
+  ASSERT_LT(shortest, 8.0) << "no short segment to merge: the test would not exercise the merge";
+  o.min_segment_length_mm = 8.0;
+  const FitResult m = fit_greedy(F, o);
+  EXPECT_LT(m.fits.size(), r.fits.size());
+  EXPECT_EQ(m.fits.front().begin, 0);
+  EXPECT_EQ(m.fits.back().end, F.size() - 1);
+  for (std::size_t k = 0; k < m.fits.size(); ++k) {
+    const PrimitiveFit& f = m.fits[k];
+    EXPECT_GE(f.length_mm, 8.0) << "segment " << k;
+    // The report flags what exceeds the thresholds after the merge.
+    const bool ok = f.max_position_error_mm <= o.thresholds.max_position_error_mm &&
+                    f.max_normal_error_rad <= o.thresholds.max_normal_error_rad;
+    EXPECT_EQ(m.report.segments[k].within_thresholds, ok) << "segment " << k;
+    EXPECT_DOUBLE_EQ(m.report.segments[k].max_position_error_mm, f.max_position_error_mm) << "segment " << k;
+    if (k > 0) {
+      EXPECT_EQ(f.begin, m.fits[k - 1].end) << "segment " << k;
+      EXPECT_LT((f.start.position_mm - m.fits[k - 1].finish.position_mm).norm(), 1e-12) << "segment " << k;
+      EXPECT_LT((f.start.rotation - m.fits[k - 1].finish.rotation).norm(), 1e-12) << "segment " << k;
+    }
+  }
+  // Merging a 5 mm tail costs little here.
+  EXPECT_LT(m.report.max_position_error_mm, 3.0 * o.thresholds.max_position_error_mm);
+  EXPECT_NO_THROW(m.program.validate());
+  o.min_segment_length_mm = -1.0;
+  EXPECT_THROW(fit_greedy(F, o), InvalidInputError);
+}
+
 TEST(FittingEqualSpacing, BreakpointsAndExactErrors) {
   const PathFitter F(abb(), gun(), curve1_5000());
   const FitResult r = fit_equal_spacing(F, 30);
@@ -546,16 +579,23 @@ TEST(FittingRsdata, BladeRecordingFitsWithFewPrimitives) {
 
 namespace {
 
+// The greedy program at v50 / z1 for a position threshold (mm), with or without the widened
+// orientation zones.
+FitResult fit_v50_z1(const PathFitter& F, double thr, bool smooth_orientation = true) {
+  GreedyOptions o;
+  o.thresholds.max_position_error_mm = thr;
+  o.program.speed = abb_speed("v50");
+  o.program.zone = abb_zone("z1");
+  o.program.smooth_orientation = smooth_orientation;
+  return fit_greedy(F, o);
+}
+
 // Runs the greedy program of curve 1 at v50 / z1 through the emulator and compares the executed max
 // position error with the fit's.
 void check_low_speed_execution(bool dynamics) {
   const PathFitter F(abb(), gun(), curve1_5000());
   for (double thr : {0.02, 0.1}) {
-    GreedyOptions o;
-    o.thresholds.max_position_error_mm = thr;
-    o.program.speed = abb_speed("v50");
-    o.program.zone = abb_zone("z1");
-    const FitResult r = fit_greedy(F, o);
+    const FitResult r = fit_v50_z1(F, thr);
     const controller::Controller ctl(abb(), gun(), controller::ControllerProfile::for_robot(abb()));
     controller::EmulationOptions eo;
     eo.dynamics = dynamics;
@@ -583,6 +623,82 @@ void check_low_speed_execution(bool dynamics) {
 // The controller's reference path (vendor semantics, corner zones, MoveC circle points, time law; no
 // servo model) of a fitted program.
 TEST(FittingEmulator, ReferencePathShowsThePredictedError) { check_low_speed_execution(false); }
+
+
+namespace {
+
+// Largest |q''| per joint (rad/s^2) of the controller's reference over the counted part of a run of
+// `p` (second differences on the 4 ms log grid).
+Vector6d reference_joint_acceleration(const PathFitter& F, const Program& p) {
+  const controller::Controller ctl(abb(), gun(), controller::ControllerProfile::for_robot(abb()));
+  controller::EmulationOptions eo;
+  eo.dynamics = false;
+  const controller::EmulationResult run = ctl.run(extend_program(p, abb(), gun(), ExtensionOptions{20.0, 20.0}), eo);
+  Eigen::VectorXd t(static_cast<Eigen::Index>(run.t.size()));
+  for (Eigen::Index i = 0; i < t.size(); ++i) t[i] = run.t[static_cast<std::size_t>(i)];
+  Kinematics kin(abb(), gun());
+  const TrackingReport rep = TrackingEvaluator(F.path().positions_mm, F.path().normals).evaluate(kin, t, run.q_reference);
+  const double dt = run.sample_period_s;
+  Vector6d a = Vector6d::Zero();
+  for (Eigen::Index i = 1; i + 1 < run.q_reference.rows(); ++i) {
+    if (!rep.samples.counted[i]) continue;
+    const Vector6d d2 = (run.q_reference.row(i + 1) - 2.0 * run.q_reference.row(i) + run.q_reference.row(i - 1)).transpose();
+    a = a.cwiseMax(d2.cwiseAbs() / (dt * dt));
+  }
+  return a;
+}
+
+}  // namespace
+
+// Servo-independent form of the low-speed check: the reference of a fitted program has no joint
+// acceleration pulses at its waypoints, i.e. its joint accelerations at v50 / z1 stay of the order of
+// the resolved path's own (v^2 |d^2q/ds^2|, over +-5 mm), not the pulses that orientation-rate jumps
+// blended within z1's +-0.2 mm orientation zone give (smooth_orientation off: 20-40x).
+TEST(FittingEmulator, ReferenceHasNoJointAccelerationPulsesAtWaypoints) {
+  const PathFitter F(abb(), gun(), curve1_5000());
+  const double v = 50.0;
+  Vector6d natural = Vector6d::Zero();
+  {
+    const JointArray& Q = F.path().joints_rad;
+    const Eigen::VectorXd& s = F.arc_length_mm();
+    const Eigen::Index h = 25;  // 5 mm at 5000 points
+    for (Eigen::Index i = h; i + h < F.size(); ++i) {
+      const double d1 = s[i] - s[i - h], d2 = s[i + h] - s[i];
+      const Vector6d dd = (2.0 * ((Q.row(i + h) - Q.row(i)) / d2 - (Q.row(i) - Q.row(i - h)) / d1) / (d1 + d2)).transpose();
+      natural = natural.cwiseMax(dd.cwiseAbs() * v * v);
+    }
+  }
+  for (double thr : {0.02, 0.1}) {
+    const FitResult r = fit_v50_z1(F, thr);
+    // The widened zones: position zone as programmed, orientation zone half the shorter neighbour.
+    for (std::size_t k = 0; k + 1 < r.fits.size(); ++k) {
+      const Zone& z = r.program.primitives[k + 1].zone;
+      EXPECT_EQ(z.pzone_tcp_mm, 1.0) << k;
+      EXPECT_NEAR(z.pzone_ori_mm, 0.5 * std::min(r.fits[k].length_mm, r.fits[k + 1].length_mm), 1e-9) << k;
+      EXPECT_NEAR(r.report.segments[k].orientation_zone_mm, z.pzone_ori_mm, 1e-12) << k;
+      EXPECT_GE(z.zone_ori_deg * kDeg, z.pzone_ori_mm * r.report.segments[k].orientation_rate_rad_mm) << k;
+      EXPECT_GE(z.zone_ori_deg * kDeg, z.pzone_ori_mm * r.report.segments[k + 1].orientation_rate_rad_mm) << k;
+    }
+    EXPECT_TRUE(r.program.primitives.back().zone.is_fine());
+    const Vector6d a = reference_joint_acceleration(F, r.program);
+    for (int j = 0; j < 6; ++j)
+      EXPECT_LT(a[j], 3.0 * natural[j] + 0.05) << "joint " << j + 1 << ", threshold " << thr << " mm";
+    // Without the widened orientation zones the same fit has the pulses (the check can fail).
+    const FitResult rr = fit_v50_z1(F, thr, false);
+    for (std::size_t k = 1; k < rr.program.primitives.size(); ++k)
+      EXPECT_EQ(rr.program.primitives[k].zone, k + 1 < rr.program.primitives.size() ? abb_zone("z1") : abb_zone("fine"));
+    const Vector6d b = reference_joint_acceleration(F, rr.program);
+    EXPECT_GT((b.array() / (3.0 * natural.array() + 0.05)).maxCoeff(), 3.0) << "threshold " << thr;
+    // The jumps themselves are the fit's (the zones do not change the geometry).
+    EXPECT_DOUBLE_EQ(rr.report.max_orientation_rate_jump_rad_mm, r.report.max_orientation_rate_jump_rad_mm);
+    EXPECT_GT(r.report.max_orientation_rate_jump_rad_mm, 0.0);
+  }
+  ProgramOptions bad;
+  bad.orientation_zone_fraction = 0.6;
+  EXPECT_THROW(fit_equal_spacing(F, 10, bad), InvalidInputError);
+  bad.orientation_zone_fraction = NAN;
+  EXPECT_THROW(fit_equal_spacing(F, 10, bad), InvalidInputError);
+}
 
 
 TEST(FittingGreedy, FanucProgramCarriesFanucConfigurationsAndSpeeds) {

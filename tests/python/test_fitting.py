@@ -12,22 +12,24 @@ import curvetrack as ct
 from curvetrack import fitting
 
 
-def helix_path(abb, n=3001):
-    """A helix (radius 150 mm, pitch 60 mm, 1.2 turns) in front of the IRB 6640; tool z fixed forwards,
-    joints by IK nearest the previous point."""
+def helix_path(abb, n=3001, tilt_rad=0.0):
+    """A helix (radius 150 mm, pitch 60 mm, 1.2 turns) in front of the IRB 6640; tool z forwards (turned
+    about base z by tilt_rad * sin(2 t) when tilt_rad != 0), joints by IK nearest the previous point."""
     ik = ct.InverseKinematics(abb, "paint_gun")
     t = np.linspace(0.0, 1.2 * 2 * math.pi, n)
     P = np.column_stack([1800.0 + 60.0 * t / (2 * math.pi), 150.0 * np.cos(t), 1000.0 + 150.0 * np.sin(t)])
-    R = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # tool z = base +x
-    N = np.tile(R[:, 2], (n, 1))
+    R0 = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # tool z = base +x
+    N = np.zeros((n, 3))
     Q = np.zeros((n, 6))
     T = np.eye(4)
-    T[:3, :3] = R
-    T[:3, 3] = P[0]
-    seed = ik.on_branch(T, ct.IkBranch()).q
+    seed = None
     for i in range(n):
+        a = tilt_rad * math.sin(2.0 * t[i])
+        Rz = np.array([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0.0, 0.0, 1.0]])
+        T[:3, :3] = Rz @ R0
         T[:3, 3] = P[i]
-        seed = ik.nearest(T, seed).q
+        N[i] = T[:3, 2]
+        seed = ik.on_branch(T, ct.IkBranch()).q if seed is None else ik.nearest(T, seed).q
         Q[i] = seed
     return P, N, Q
 
@@ -105,3 +107,36 @@ def test_bad_input(abb, helix):
         fitting.fit_equal_spacing(F, 0)
     with pytest.raises(ct.InvalidInputError):
         F.fit(ct.MotionType.MoveL, 5, 5)
+
+
+def test_orientation_zones_and_short_segment_merge(abb):
+    """ABB blended waypoints get orientation zones over half the shorter neighbour (position zone as
+    programmed) when the orientation turns; off on request; merging short segments leaves none."""
+    P, N, Q = helix_path(abb, 2001, tilt_rad=0.3)
+    F = fitting.PathFitter(abb, "paint_gun", P, N, Q)
+    thr = fitting.FitThresholds(0.05, math.radians(3.0))
+    v50, z1 = ct.abb_speed("v50"), ct.abb_zone("z1")
+    res = fitting.fit_greedy(F, thr, speed=v50, zone=z1)
+    segs, prims = res.report.segments, res.program.primitives
+    assert res.report.max_orientation_rate_jump_rad_mm > 0
+    assert any(s.orientation_zone_mm > 0 for s in segs)
+    for k in range(len(segs) - 1):
+        z = prims[k + 1].zone
+        assert z.pzone_tcp_mm == 1.0
+        if segs[k].orientation_zone_mm > 0:
+            assert z.pzone_ori_mm == pytest.approx(0.5 * min(segs[k].length_mm, segs[k + 1].length_mm))
+            assert math.radians(z.zone_ori_deg) >= z.pzone_ori_mm * segs[k].orientation_rate_rad_mm
+        else:
+            assert z == z1
+    assert prims[-1].zone.is_fine
+    raw = fitting.fit_greedy(F, thr, speed=v50, zone=z1, smooth_orientation=False)
+    assert all(p.zone == z1 for p in raw.program.primitives[1:-1])
+    with pytest.raises(ct.InvalidInputError, match="orientation_zone_fraction"):
+        fitting.fit_greedy(F, thr, orientation_zone_fraction=0.7)
+    shortest = min(s.length_mm for s in segs)
+    merged = fitting.fit_greedy(F, thr, min_segment_length_mm=shortest + 1.0)
+    assert len(merged.report) < len(segs)
+    assert min(s.length_mm for s in merged.report.segments) >= shortest + 1.0
+    assert [f.begin for f in merged.fits[1:]] == [f.end for f in merged.fits[:-1]]
+    with pytest.raises(ct.InvalidInputError, match="min_segment_length_mm"):
+        fitting.fit_greedy(F, thr, min_segment_length_mm=-1.0)
