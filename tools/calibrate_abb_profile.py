@@ -11,7 +11,7 @@ Only the recordings in --data are used (the shared RobotStudio logs, ../shared/r
     recorded): the deflection model x = r + C r'' gives C_j = c_j (s^2);
  3. Nelder-Mead over the parameters shared by all cases (ramp_time_s, ramp_time_per_speed_s,
     brake_time_factor, a common scale of the C_j, the acceleration filter's natural frequency and
-    damping, max_normal_acceleration_mm_s2, joint_acceleration_scale) minimizing, per speed group,
+    damping, max_normal_acceleration_mm_s2, joint_acceleration_scale, rest_ramp_extra_s) minimizing, per speed group,
     median mean path mismatch / target (0.05 mm up to v500, 0.15 mm above) + median cycle-time error / 1 %
     + (v300, v500) median |max error emulated - recorded| / 0.1 mm, on all runs at v300..vmax (every
     zone);
@@ -140,7 +140,7 @@ def joint_fit(ctxs, c0: np.ndarray, evals: int) -> dict:
     speeds = ("v300", "v500", "v1000", "v1500", "vmax")
     zones = ("fine", "z1", "z10", "z20", "z50", "z100", "z200", "z500")
     runs = [(ctx, row) for ctx in ctxs for row in F.read_index(ctx.dir) if row["speed"] in speeds and row["zone"] in zones]
-    state = dict(x=np.array([0.072, 0.082, 1.42, 1.13, 154.0, 1.0, 23.4, 2.6]), joint=np.ones(6))
+    state = dict(x=np.array([0.035, 0.096, 1.31, 1.13, 156.0, 1.04, 24.8, 2.7, 0.028]), joint=np.ones(6))
 
     def apply(x=None, joint=None):
         x = state["x"] if x is None else x
@@ -155,24 +155,27 @@ def joint_fit(ctxs, c0: np.ndarray, evals: int) -> dict:
             p.servo_damping = np.full(6, min(3.0, max(0.3, x[5])))
             p.max_normal_acceleration_mm_s2 = 1000.0 * max(1.0, x[6])
             p.joint_acceleration_scale = max(0.5, x[7])
+            p.rest_ramp_extra_s = max(0.0, x[8])
             ctx.controller = core.Controller(ctx.robot, ctx.tool, p)
 
     x0 = state["x"]
-    steps = np.array([0.015, 0.015, 0.28, 0.23, 28.0, 0.18, 4.0, 0.5])
+    steps = np.array([0.015, 0.015, 0.28, 0.23, 28.0, 0.18, 4.0, 0.5, 0.015])
     state["x"] = nelder_mead(ctxs, runs, lambda x: apply(x=x), x0, steps, evals, "step 3 (shared parameters)")
     # Step 4: the ramps and a scale per joint of the compliance.
-    y0 = np.r_[state["x"][:3], np.ones(6)]
+    ramp = [0, 1, 2, 8]
+    y0 = np.r_[state["x"][ramp], np.ones(6)]
 
     def apply4(y):
         x = state["x"].copy()
-        x[:3] = y[:3]
-        apply(x=x, joint=y[3:])
+        x[ramp] = y[:4]
+        apply(x=x, joint=y[4:])
 
-    y = nelder_mead(ctxs, runs, apply4, y0, np.r_[0.015, 0.015, 0.28, np.full(6, 0.2)], evals, "step 4 (per-joint compliance)")
+    y = nelder_mead(ctxs, runs, apply4, y0, np.r_[0.015, 0.015, 0.28, 0.015, np.full(6, 0.2)], evals,
+                    "step 4 (per-joint compliance)")
     x = state["x"].copy()
-    x[:3] = y[:3]
+    x[ramp] = y[:4]
     return dict(ramp_time_s=float(x[0]), ramp_time_per_speed_s=float(x[1]), brake_time_factor=float(x[2]),
-                compliance_s2=[float(v) for v in c0 * x[3] * np.maximum(y[3:], 0.0)],
+                compliance_s2=[float(v) for v in c0 * x[3] * np.maximum(y[4:], 0.0)], rest_ramp_extra_s=float(x[8]),
                 natural_frequency_rad_s=[float(x[4])] * 6, damping=float(x[5]),
                 max_normal_acceleration_mm_s2=float(1000.0 * x[6]), joint_acceleration_scale=float(x[7]))
 

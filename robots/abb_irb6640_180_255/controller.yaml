@@ -13,18 +13,19 @@ time_law:
   # a peak between two slow points is the first part of the ramp toward the programmed speed, and the
   # braking mirrors it: 16 -> 672 -> 16 mm/s, 0.13 s each way, between the fine points of movelll at
   # v1000..vmax).  Only the final stop brakes brake_time_factor longer.  Fitted (steps 3-4 of the tool).
-  ramp_time_s: 0.06376
-  ramp_time_per_speed_s: 0.0942
-  brake_time_factor: 1.308
+  ramp_time_s: 0.0362
+  ramp_time_per_speed_s: 0.09337
+  brake_time_factor: 1.273
   ramp_by_speed_change: true
   brake_only_to_stop: true
   ramp_truncation: true
+  rest_ramp_extra_s: 0.02915  # ramps from or to rest (start, stop, fine passes) last this much longer (step 3-4)
   max_mean_acceleration_mm_s2: 8100.0  # measured on the vmax ramps: peak 12.7 m/s^2 = pi/2 x 8.1
-  max_normal_acceleration_mm_s2: 24840  # fitted (step 3); measured first: ~750 mm/s through a 30 deg z10 corner (radius ~28 mm), 20 m/s^2
+  max_normal_acceleration_mm_s2: 25170  # fitted (step 3); measured first: ~750 mm/s through a 30 deg z10 corner (radius ~28 mm), 20 m/s^2
   fine_pass_speed_fraction: 0.0        # measured: intermediate fine points passed at ~16 mm/s, no dwell
   fine_pass_speed_min_mm_s: 16.0
   joint_velocity_scale: 1.0            # datasheet joint speeds (robot.yaml); vmax plateaus match them
-  joint_acceleration_scale: 2.72       # the (q2, q3) table x 2.72, fitted (step 3): corner speeds at vmax need
+  joint_acceleration_scale: 2.79       # the (q2, q3) table x 2.79, fitted (step 3): corner speeds at vmax need
                                        # more than the table (identified with another motion; see docs)
 blend:
   start_factor: 1.02                   # measured: the corner path starts 1.02 x zone before the waypoint
@@ -39,9 +40,9 @@ servo:
   # x a scale per joint (step 4); the filter (natural frequency, damping) from step 3; the delay does
   # not change the metrics.
   model: deflection
-  compliance_s2: [0.0005453, 0.0003586, 0.0001782, 0.000115, 6.922e-05, 0.0003525]
-  natural_frequency_rad_s: [156.6, 156.6, 156.6, 156.6, 156.6, 156.6]
-  damping: 1.043
+  compliance_s2: [0.0005445, 0.0003609, 0.0001734, 0.0001057, 7.094e-05, 0.0004037]
+  natural_frequency_rad_s: [164.3, 164.3, 164.3, 164.3, 164.3, 164.3]
+  damping: 1.16
   delay_s: 0.022
 fitted: >-
   tools/calibrate_abb_profile.py on ../shared/rsdata (9 cases, 239 RobotStudio runs), 2026-12-13:

@@ -33,8 +33,8 @@ servo:
   # The ABB fitted deflection model (same class of arm: joint deflection = C_j x filtered joint
   # acceleration) with a 10 ms delay; no FANUC data.
   model: deflection
-  compliance_s2: [0.0005453, 0.0003586, 0.0001782, 0.000115, 6.922e-05, 0.0003525]
-  natural_frequency_rad_s: 156.6
-  damping: 1.043
+  compliance_s2: [0.0005445, 0.0003609, 0.0001734, 0.0001057, 7.094e-05, 0.0004037]
+  natural_frequency_rad_s: 164.3
+  damping: 1.16
   delay_s: 0.01
 fitted: none; modelling choices documented in docs/emulator_model.md (no FANUC recordings exist)

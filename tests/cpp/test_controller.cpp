@@ -127,7 +127,8 @@ TEST(Controller, SpeedRampIsSineSquaredOfTheProfileDuration) {
   const EmulationResult res = ctl.run(p, kinematic());
   // Ramp 0 -> 300 mm/s of duration T: at T/2 the speed is 150 mm/s (sin^2(pi/4) = 1/2), at T/4 it is
   // 300 sin^2(pi/8) = 43.9 mm/s.
-  const double T = prof.ramp_time_s + prof.ramp_time_per_speed_s * 0.3;
+  // A ramp from rest: the profile's extra time applies when ramps go by speed change.
+  const double T = prof.ramp_time_s + prof.ramp_time_per_speed_s * 0.3 + (prof.ramp_by_speed_change ? prof.rest_ramp_extra_s : 0.0);
   auto speed_at = [&](double t) {
     const double k = t / res.sample_period_s;
     const long k0 = static_cast<long>(std::floor(k));
@@ -543,6 +544,7 @@ TEST(Controller, PeakBetweenFinePointsIsATruncatedRampAndItsMirror) {
   prof.log_clock_factor = 1.0;
   prof.ramp_by_speed_change = true;
   prof.brake_only_to_stop = true;
+  prof.rest_ramp_extra_s = 0.0;
   // Three 80 mm legs through intermediate fine points at v1000: never at the programmed speed.
   const Program p = line_program(r, home(), {{0, 80, 0}, {0, 80, 0}, {0, 80, 0}}, abb_speed("v1000"), abb_zone("fine"));
   auto peak_shape = [&](bool truncation, double& peak, double& accel_before_peak, double& rise, double& fall) {
@@ -582,4 +584,23 @@ TEST(Controller, PeakBetweenFinePointsIsATruncatedRampAndItsMirror) {
   EXPECT_NEAR(rise_f, fall_f, 2.5 * 0.004);
   EXPECT_LT(peak_t, 1000.0);
   EXPECT_LT(peak_f, 1000.0);
+}
+
+TEST(Controller, RampsFromRestLastLongerByTheProfileExtra) {
+  const RobotModel r = abb();
+  ControllerProfile prof = ControllerProfile::for_robot(r);
+  prof.log_clock_factor = 1.0;
+  prof.ramp_by_speed_change = true;
+  prof.max_mean_acceleration_mm_s2 = 1e6;  // no cap: the law alone
+  const Program p = line_program(r, home(), {{0, 700, 0}}, abb_speed("v1000"), abb_zone("fine"));
+  auto start_ramp = [&](double extra) {
+    ControllerProfile q = prof;
+    q.rest_ramp_extra_s = extra;
+    const Controller ctl(r, r.tool("paint_gun").flange_T_tcp, q);
+    const EmulationResult res = ctl.run(p, kinematic());
+    return (crossing_time(res, 990.0) - crossing_time(res, 10.0)) / 0.87241;  // sin^2 from 1 % to 99 %
+  };
+  const double T1000 = prof.ramp_time_s + prof.ramp_time_per_speed_s * 1.0;
+  EXPECT_NEAR(start_ramp(0.0), T1000, 0.01);
+  EXPECT_NEAR(start_ramp(0.05), T1000 + 0.05, 0.01);
 }

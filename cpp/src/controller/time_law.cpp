@@ -342,6 +342,8 @@ TimeLaw::TimeLaw(const Path& path, const RobotModel& robot, const ControllerProf
     for (const Run& r : find_runs()) {
       const double v_lo = r.cls > 0 ? r.va : r.vb;
       const bool to_stop = r.cls < 0 && r.vb <= 1e-6;
+      // From or to rest: the start, the stop and the passes through fine points.
+      const bool from_rest = v_lo <= 1.01 * profile.fine_pass_speed_min_mm_s + 1e-6;
       const double f = r.cls < 0 && (to_stop || !profile.brake_only_to_stop) ? profile.brake_time_factor : 1.0;
       // The speed change the ramp is planned for: its own (ramp_by_speed_change), or 0 -> the
       // programmed speed of each node's move.
@@ -351,8 +353,8 @@ TimeLaw::TimeLaw(const Path& path, const RobotModel& robot, const ControllerProf
         const double plan_dv = profile.ramp_by_speed_change
                                    ? std::max(r.vt - v_lo, kMinPlannedChange * std::max(r.vt, std::max(r.va, r.vb)))
                                    : std::max(sem[i]->tcp_speed_mm_s, 1e-3);
-        const double a_new = std::min(plan_dv / (ramp_duration(profile, plan_dv, false) * f),
-                                      profile.max_mean_acceleration_mm_s2 / f);
+        const double T_plan = ramp_duration(profile, plan_dv, false) + (from_rest ? profile.rest_ramp_extra_s : 0.0);
+        const double a_new = std::min(plan_dv / (T_plan * f), profile.max_mean_acceleration_mm_s2 / f);
         change = std::max(change, std::abs(dst[i] - a_new) / a_new);
         dst[i] = a_new;
       }

@@ -51,6 +51,10 @@ struct ControllerProfile {
   /// 16 -> 672 -> 16 mm/s between fine points of a v1000 program, 0.13 s each way); false: every ramp
   /// run is reshaped into a complete sin^2 ramp between its own end speeds.
   bool ramp_truncation = false;
+  /// With ramp_by_speed_change: ramps from or to rest (the start, the stop, passes through fine points at
+  /// fine_pass_speed_min_mm_s) last this much longer (s).  ABB logs: 0 -> 1000 mm/s and the ramps into and
+  /// out of fine points take ~0.2 s, corner dips of a similar change ~0.13 s.
+  double rest_ramp_extra_s = 0.0;
   /// Cap on the mean tangential acceleration of a ramp (mm/s^2); the sin^2 peak is pi/2 times this.
   double max_mean_acceleration_mm_s2 = 8100.0;
   /// Cap on the TCP normal (centripetal) acceleration in corner paths (mm/s^2): gives the corner
