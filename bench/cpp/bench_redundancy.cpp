@@ -9,7 +9,7 @@
 
 #include "curvetrack/kinematics.hpp"
 #include "curvetrack/redundancy/box_qp.hpp"
-#include "curvetrack/redundancy/fast_kinematics.hpp"
+#include "curvetrack/poe_kinematics.hpp"
 #include "curvetrack/redundancy/placement.hpp"
 #include "curvetrack/redundancy/speed_limits.hpp"
 #include "curvetrack/redundancy/tool_roll.hpp"
@@ -56,7 +56,7 @@ int main() {
     const Pose tool = r.tool("paint_gun").flange_T_tcp;
     std::printf("== %s\n", name);
     {
-      const FastKinematics fk(r, tool);
+      const PoeKinematics fk(r, tool);
       Kinematics kdl(r, tool);
       std::mt19937 rng(1);
       std::vector<Vector6d> qs(10000);

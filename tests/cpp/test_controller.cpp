@@ -9,7 +9,6 @@
 #include <sstream>
 
 #include "curvetrack/controller/controller.hpp"
-#include "curvetrack/controller/poe_kinematics.hpp"
 #include "curvetrack/error.hpp"
 #include "curvetrack/kinematics.hpp"
 #include "curvetrack/program.hpp"
@@ -70,28 +69,6 @@ EmulationOptions kinematic() {
 }
 
 }  // namespace
-
-TEST(Controller, PoeKinematicsMatchesKdl) {
-  const RobotModel r = abb();
-  Kinematics kdl(r, "paint_gun");
-  PoeKinematics poe(r, r.tool("paint_gun").flange_T_tcp);
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> u(-1.5, 1.5);
-  for (int k = 0; k < 50; ++k) {
-    Vector6d q;
-    for (int j = 0; j < 6; ++j) q[j] = u(rng);
-    Pose Tp;
-    Jacobian6d Jp;
-    poe.fk_jacobian(q, Tp, Jp);
-    const Pose Tk = kdl.fk(q);
-    EXPECT_LT((Tp.matrix() - Tk.matrix()).norm(), 1e-8);
-    EXPECT_LT((Jp - kdl.jacobian(q)).norm(), 1e-7);
-    // Newton IK from a nearby seed recovers q.
-    Vector6d seed = q + Vector6d::Constant(0.01);
-    EXPECT_LT(poe.solve_near(Tk, seed, 12), 1e-6);
-    EXPECT_LT((poe.fk(seed).translation() - Tk.translation()).norm(), 1e-6);
-  }
-}
 
 TEST(Controller, StraightLineIsStraightAtTheLoggedSpeed) {
   const RobotModel r = abb();

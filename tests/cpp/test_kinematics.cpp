@@ -1,4 +1,5 @@
-// Forward kinematics and Jacobian: known poses, finite-difference Jacobian, batch = single calls.
+// Forward kinematics and Jacobian: known poses, finite-difference Jacobian, batch = single calls, and
+// the product-of-exponentials hot-loop kinematics against KDL.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -6,6 +7,7 @@
 
 #include "curvetrack/error.hpp"
 #include "curvetrack/kinematics.hpp"
+#include "curvetrack/poe_kinematics.hpp"
 
 using namespace curvetrack;
 
@@ -121,4 +123,41 @@ TEST(Kinematics, BadInput) {
     EXPECT_NE(std::string(e.what()).find("row 2"), std::string::npos);
   }
   EXPECT_THROW(Kinematics(r, "no_tool"), InvalidInputError);
+}
+
+TEST(PoeKinematics, MatchesKdlAndNewtonRecoversTheJoints) {
+  std::mt19937 rng(3);
+  for (const char* name : {"abb_irb6640_180_255", "fanuc_m710ic_70"}) {
+    const RobotModel r = RobotModel::load(name, kSearch);
+    Kinematics kdl(r, "paint_gun");
+    const PoeKinematics poe(r, r.tool("paint_gun").flange_T_tcp);
+    EXPECT_TRUE(poe.flange_T_tcp().isApprox(r.tool("paint_gun").flange_T_tcp));
+    for (int t = 0; t < 200; ++t) {
+      const Vector6d q = random_q(r, rng);
+      Pose Tk;
+      Jacobian6d Jk;
+      kdl.fk_jacobian(q, Tk, Jk);
+      Eigen::Vector3d p;
+      Eigen::Matrix3d R;
+      Jacobian6d J, J2;
+      poe.fk_jacobian(q, p, R, J);
+      EXPECT_LT((p - Tk.translation()).norm(), 1e-8) << name;
+      EXPECT_LT((R - Tk.linear()).norm(), 1e-11) << name;
+      EXPECT_LT((J - Jk).cwiseAbs().maxCoeff(), 1e-8) << name;
+      EXPECT_LT((poe.fk(q).matrix() - Tk.matrix()).norm(), 1e-8) << name;
+      Pose Tp;
+      poe.fk_jacobian(q, Tp, J2);
+      EXPECT_LT((Tp.matrix() - Tk.matrix()).norm(), 1e-8) << name;
+      EXPECT_EQ(J2, J);
+      // Newton from a nearby seed recovers the pose (and, away from singularities, the joints).
+      Vector6d seed = q + Vector6d::Constant(0.01);
+      EXPECT_LT(poe.solve_near(Tk, seed, 12), 1e-6) << name;
+      EXPECT_LT((poe.fk(seed).translation() - Tk.translation()).norm(), 1e-6) << name;
+      EXPECT_LT(PoeKinematics::pose_error(Tk, poe.fk(seed)).norm(), 1e-6) << name;
+    }
+  }
+  const RobotModel r = RobotModel::load("abb_irb6640_180_255", kSearch);
+  Pose bad = Pose::Identity();
+  bad.translation().x() = NAN;
+  EXPECT_THROW(PoeKinematics(r, bad), InvalidInputError);
 }

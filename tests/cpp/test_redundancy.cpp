@@ -11,7 +11,7 @@
 #include "curvetrack/error.hpp"
 #include "curvetrack/kinematics.hpp"
 #include "curvetrack/redundancy/box_qp.hpp"
-#include "curvetrack/redundancy/fast_kinematics.hpp"
+#include "curvetrack/poe_kinematics.hpp"
 #include "curvetrack/redundancy/placement.hpp"
 #include "curvetrack/redundancy/speed_limits.hpp"
 #include "curvetrack/redundancy/tool_roll.hpp"
@@ -66,31 +66,6 @@ Eigen::Vector3d centre_for(const RobotModel& r) {
 }
 
 }  // namespace
-
-TEST(RedundancyFastKinematics, MatchesKdlPoseAndJacobian) {
-  std::mt19937 rng(3);
-  for (const char* name : kRobots) {
-    const RobotModel r = RobotModel::load(name, kSearch);
-    Kinematics kdl(r, "paint_gun");
-    const FastKinematics fast(r, r.tool("paint_gun").flange_T_tcp);
-    for (int t = 0; t < 200; ++t) {
-      Vector6d q;
-      for (int j = 0; j < 6; ++j)
-        q[j] = std::uniform_real_distribution<double>(r.limits().lower[j], r.limits().upper[j])(rng);
-      Pose Tk;
-      Jacobian6d Jk;
-      kdl.fk_jacobian(q, Tk, Jk);
-      Eigen::Vector3d p;
-      Eigen::Matrix3d R;
-      Jacobian6d J;
-      fast.fk_jacobian(q, p, R, J);
-      EXPECT_LT((p - Tk.translation()).norm(), 1e-8) << name;
-      EXPECT_LT((R - Tk.linear()).norm(), 1e-11) << name;
-      EXPECT_LT((J - Jk).cwiseAbs().maxCoeff(), 1e-8) << name;
-      EXPECT_LT((fast.fk(q).matrix() - Tk.matrix()).norm(), 1e-8);
-    }
-  }
-}
 
 TEST(RedundancyBoxQp, MatchesEnumerationOfActiveSets) {
   // The exact optimum is the feasible KKT point; enumerate all 3^6 fixings (free / lower / upper),

@@ -5,7 +5,7 @@
 #include "curvetrack/configuration.hpp"
 #include "curvetrack/error.hpp"
 #include "curvetrack/inverse_kinematics.hpp"
-#include "curvetrack/redundancy/fast_kinematics.hpp"
+#include "curvetrack/poe_kinematics.hpp"
 
 namespace curvetrack::fitting {
 namespace {
@@ -24,7 +24,7 @@ Pose make_pose(const Eigen::Vector3d& p, const Eigen::Matrix3d& R) {
 
 struct Extender {
   const RobotModel& robot;
-  redundancy::FastKinematics kin;
+  PoeKinematics kin;
   InverseKinematics ik;
 
   Pose pose_of(const Target& t, const std::string& where) const {
@@ -164,7 +164,7 @@ Program extend_program(const Program& program, const RobotModel& robot, const Po
   if (program.primitives[0].type != MotionType::MoveJ || !program.primitives[0].target.joints_rad)
     throw InvalidInputError("extend_program: primitives[0] must be the MoveJ to the start, with joints");
   Program out = program;
-  const Extender ex{robot, redundancy::FastKinematics(robot, flange_T_tcp), InverseKinematics(robot, flange_T_tcp)};
+  const Extender ex{robot, PoeKinematics(robot, flange_T_tcp), InverseKinematics(robot, flange_T_tcp)};
   ex.extend(out, out.primitives.size() - 1, o.end_mm, true);
   ex.extend(out, 1, o.start_mm, false);
   out.metadata["extension_start_mm"] = std::to_string(o.start_mm);

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "curvetrack/controller/path.hpp"
-#include "curvetrack/controller/poe_kinematics.hpp"
+#include "curvetrack/poe_kinematics.hpp"
 #include "curvetrack/controller/profile.hpp"
 #include "curvetrack/kinematics.hpp"
 #include "curvetrack/program.hpp"

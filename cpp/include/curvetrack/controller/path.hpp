@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "curvetrack/controller/poe_kinematics.hpp"
+#include "curvetrack/poe_kinematics.hpp"
 #include "curvetrack/controller/profile.hpp"
 #include "curvetrack/controller/semantics.hpp"
 #include "curvetrack/types.hpp"

@@ -34,7 +34,7 @@
 
 #include "curvetrack/inverse_kinematics.hpp"
 #include "curvetrack/program.hpp"
-#include "curvetrack/redundancy/fast_kinematics.hpp"
+#include "curvetrack/poe_kinematics.hpp"
 #include "curvetrack/robot.hpp"
 #include "curvetrack/types.hpp"
 
@@ -102,7 +102,7 @@ class PathFitter {
   const ResolvedPath& path() const { return path_; }
   const RobotModel& robot() const { return robot_; }
   const Pose& flange_T_tcp() const { return kin_.flange_T_tcp(); }
-  const redundancy::FastKinematics& kinematics() const { return kin_; }
+  const PoeKinematics& kinematics() const { return kin_; }
   /// Null when the robot has no analytic IK.
   const InverseKinematics* ik() const { return ik_.get(); }
   /// Cumulative chord length of the dense path (mm).
@@ -135,7 +135,7 @@ class PathFitter {
 
  private:
   RobotModel robot_;
-  redundancy::FastKinematics kin_;
+  PoeKinematics kin_;
   std::shared_ptr<const InverseKinematics> ik_;
   ResolvedPath path_;
   Eigen::VectorXd s_;

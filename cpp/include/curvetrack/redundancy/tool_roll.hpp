@@ -13,7 +13,7 @@
 #include <string>
 
 #include "curvetrack/inverse_kinematics.hpp"
-#include "curvetrack/redundancy/fast_kinematics.hpp"
+#include "curvetrack/poe_kinematics.hpp"
 #include "curvetrack/robot.hpp"
 #include "curvetrack/types.hpp"
 
@@ -70,7 +70,7 @@ class ToolRollSolver {
 
   const RobotModel& robot() const { return robot_; }
   const ToolRollOptions& options() const { return options_; }
-  const FastKinematics& kinematics() const { return kin_; }
+  const PoeKinematics& kinematics() const { return kin_; }
   /// Null when the robot has no analytic IK (then initial_joints() throws).
   const InverseKinematics* ik() const { return ik_.get(); }
 
@@ -91,7 +91,7 @@ class ToolRollSolver {
 
  private:
   RobotModel robot_;
-  FastKinematics kin_;
+  PoeKinematics kin_;
   std::shared_ptr<const InverseKinematics> ik_;
   ToolRollOptions options_;
   bool has_coupled_ = false;
