@@ -59,6 +59,12 @@ void init_fitting(py::module_& parent) {
       .def_readonly("mean_normal_error_rad", &PrimitiveFit::mean_normal_error_rad)
       .def_readonly("measured", &PrimitiveFit::measured);
 
+  m.def("read_resolved_path", [](const std::string& folder) {
+          const ResolvedPath rp = ResolvedPath::read(folder);
+          return py::make_tuple(rp.positions_mm, rp.normals, rp.joints_rad);
+        }, py::arg("folder"),
+        "(positions mm, normals, joints rad) from a folder with curve.csv and curve_js.csv");
+
   py::class_<PathFitter>(m, "PathFitter", "Constant fitting model of one resolved path (thread-safe)")
       .def(py::init([](const RobotModel& robot, const py::object& tool, const Points3& positions, const Points3& normals,
                        const JointArray& joints) {

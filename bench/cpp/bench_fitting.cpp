@@ -105,21 +105,6 @@ void compare(const char* name, const PathFitter& F) {
   }
 }
 
-std::vector<std::vector<double>> read_rows(const std::string& path) {
-  std::ifstream in(path);
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::vector<double>> rows;
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
-    std::vector<double> v;
-    std::string cell;
-    while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
-    rows.push_back(v);
-  }
-  return rows;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -173,20 +158,7 @@ int main(int argc, char** argv) {
 
   const std::string blade = shared + "/rsdata/blade";
   if (std::filesystem::exists(blade + "/curve_js.csv")) {
-    const auto c = read_rows(blade + "/curve.csv");
-    const auto q = read_rows(blade + "/curve_js.csv");
-    ResolvedPath rp;
-    const Eigen::Index n = static_cast<Eigen::Index>(c.size());
-    rp.positions_mm.resize(n, 3);
-    rp.normals.resize(n, 3);
-    rp.joints_rad.resize(n, 6);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      for (int j = 0; j < 3; ++j) {
-        rp.positions_mm(i, j) = c[i][j];
-        rp.normals(i, j) = c[i][3 + j];
-      }
-      for (int j = 0; j < 6; ++j) rp.joints_rad(i, j) = q[i][j];
-    }
+    const ResolvedPath rp = ResolvedPath::read(blade);
     const Pose gun = pose_from_quaternion(Eigen::Vector3d(75, 0, 493.30127019), Eigen::Vector4d(0.9659258, 0, 0.2588190, 0));
     compare("blade (RobotStudio recording, resolved path)", PathFitter(robot, gun, rp));
   } else {

@@ -9,6 +9,7 @@
 
 #include "curvetrack/kinematics.hpp"
 #include "curvetrack/redundancy/box_qp.hpp"
+#include "curvetrack/curve_library.hpp"
 #include "curvetrack/poe_kinematics.hpp"
 #include "curvetrack/redundancy/placement.hpp"
 #include "curvetrack/redundancy/speed_limits.hpp"
@@ -23,15 +24,11 @@ double now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
+// Curve 1 of the published method (curve frame, the built-in definition), n points.
 void curve1(int n, Points3& P, Points3& N) {
-  P.resize(n, 3);
-  N.resize(n, 3);
-  for (int i = 0; i < n; ++i) {
-    const double x = 1000.0 * i / (n - 1);
-    const double y = 30.0 * std::sin(0.54 * (M_PI / 180.0) * (x / 1000.0) * x);
-    P.row(i) << x, y, 25.4 * (50.8 * 50.8 - y * y) / (50.8 * 50.8);
-    N.row(i) = -Eigen::Vector3d(0.0, 2.0 * 25.4 * y / (50.8 * 50.8), 1.0).normalized().transpose();
-  }
+  const Curve c = builtin_curve("curve1", {{"points", static_cast<double>(n)}});
+  P = c.positions();
+  N = c.normals();
 }
 
 // Baseline placement of curve 1: x along base y, normal along base -z, centroid at (2/3 x0, y0, z0/2).

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import math
 import os
-from pathlib import Path
 
 import numpy as np
 
@@ -54,14 +53,9 @@ __all__ = [
 
 def read_resolved_path(folder: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(positions, normals, joints) from a folder holding curve.csv (x,y,z,nx,ny,nz, base frame) and
-    curve_js.csv (q1..q6, rad), as the RobotStudio recordings and the redundancy-resolution output."""
-    folder = Path(folder)
-    curve = np.loadtxt(folder / "curve.csv", delimiter=",", skiprows=1, ndmin=2)
-    joints = np.loadtxt(folder / "curve_js.csv", delimiter=",", skiprows=1, ndmin=2)
-    if curve.shape[1] != 6 or joints.shape[1] != 6 or len(curve) != len(joints):
-        raise ValueError(f"{folder}: curve.csv must have 6 columns and as many rows as curve_js.csv "
-                         f"(got {curve.shape} and {joints.shape})")
-    return np.ascontiguousarray(curve[:, :3]), np.ascontiguousarray(curve[:, 3:]), np.ascontiguousarray(joints)
+    curve_js.csv (q1..q6, rad), as the RobotStudio recordings and the redundancy-resolution output.
+    InvalidInputError (a ValueError) naming the file and line."""
+    return _f.read_resolved_path(os.fspath(folder))
 
 
 def report_dict(report: FitReport) -> dict:

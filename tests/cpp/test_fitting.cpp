@@ -171,20 +171,6 @@ void check_chain(const PathFitter& F, const FitResult& r, const FitThresholds& t
   EXPECT_EQ(r.program.primitives.size(), r.fits.size() + 1);
 }
 
-std::vector<std::vector<double>> read_rows(const std::string& path) {
-  std::ifstream in(path);
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::vector<double>> rows;
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
-    std::vector<double> v;
-    std::string cell;
-    while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
-    rows.push_back(v);
-  }
-  return rows;
-}
 
 }  // namespace
 
@@ -546,21 +532,8 @@ TEST(FittingRsdata, BladeRecordingFitsWithFewPrimitives) {
   const std::string dir = CURVETRACK_SHARED_DIR "/rsdata/blade";
   CURVETRACK_SKIP_WITHOUT_SHARED();
   ASSERT_TRUE(std::filesystem::exists(dir + "/curve_js.csv")) << dir;
-  const auto c = read_rows(dir + "/curve.csv");
-  const auto q = read_rows(dir + "/curve_js.csv");
-  ASSERT_EQ(c.size(), q.size());
-  ResolvedPath rp;
-  const Eigen::Index n = static_cast<Eigen::Index>(c.size());
-  rp.positions_mm.resize(n, 3);
-  rp.normals.resize(n, 3);
-  rp.joints_rad.resize(n, 6);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    for (int j = 0; j < 3; ++j) {
-      rp.positions_mm(i, j) = c[i][j];
-      rp.normals(i, j) = c[i][3 + j];
-    }
-    for (int j = 0; j < 6; ++j) rp.joints_rad(i, j) = q[i][j];
-  }
+  const ResolvedPath rp = ResolvedPath::read(dir);
+  const Eigen::Index n = rp.positions_mm.rows();
   const Pose tool = pose_from_quaternion(Eigen::Vector3d(75, 0, 493.30127019), Eigen::Vector4d(0.9659258, 0, 0.2588190, 0));
   const PathFitter F(abb(), tool, rp);
   // The recording's joints track its path (the resolved-path contract).
@@ -721,4 +694,26 @@ TEST(FittingGreedy, FanucProgramCarriesFanucConfigurationsAndSpeeds) {
     EXPECT_EQ(*p.target.fanuc_config, fanuc_config(ik, *p.target.joints_rad).to_string());
   }
   EXPECT_EQ(r.program.robot, "fanuc_m710ic_70");
+}
+
+TEST(FittingResolvedPath, ReadsAFolderAndNamesBadRows) {
+  namespace t = curvetrack::testing;
+  const auto d = t::scratch_dir("resolved_path");
+  t::write_file(d / "curve.csv", "x,y,z,nx,ny,nz\n1000,0,800,0,0,-1\n1000,10,800,0,0,-1\n1000,20,800,0,0,-1\n");
+  t::write_file(d / "curve_js.csv", "q1,q2,q3,q4,q5,q6\n0,0.1,0.2,0,0.5,0\n0,0.1,0.2,0,0.5,0.01\n0,0.1,0.2,0,0.5,0.02\n");
+  const ResolvedPath rp = ResolvedPath::read(d.string());
+  ASSERT_EQ(rp.positions_mm.rows(), 3);
+  EXPECT_DOUBLE_EQ(rp.positions_mm(2, 1), 20.0);
+  EXPECT_DOUBLE_EQ(rp.normals(1, 2), -1.0);
+  EXPECT_DOUBLE_EQ(rp.joints_rad(2, 5), 0.02);
+  // One joint row short, a value that is not a number, five columns, a missing file.
+  t::write_file(d / "curve_js.csv", "q1,q2,q3,q4,q5,q6\n0,0.1,0.2,0,0.5,0\n0,0.1,0.2,0,0.5,0.01\n");
+  EXPECT_CONTAINS(t::message_of([&] { ResolvedPath::read(d.string()); }), "3 points but curve_js.csv 2 joint rows");
+  t::write_file(d / "curve_js.csv", "q1,q2,q3,q4,q5,q6\n0,0.1,0.2,0,0.5,0\n0,0.1,x,0,0.5,0.01\n0,0.1,0.2,0,0.5,0.02\n");
+  EXPECT_CONTAINS(t::message_of([&] { ResolvedPath::read(d.string()); }), "curve_js.csv:3: a value is not a number");
+  t::write_file(d / "curve_js.csv", "q1,q2,q3,q4,q5,q6\n0,0.1,0.2,0,0.5\n0,0.1,0.2,0,0.5,0.01\n0,0.1,0.2,0,0.5,0.02\n");
+  EXPECT_CONTAINS(t::message_of([&] { ResolvedPath::read(d.string()); }), "curve_js.csv:2: expected 6 joint values");
+  std::filesystem::remove(d / "curve_js.csv");
+  EXPECT_CONTAINS(t::message_of([&] { ResolvedPath::read(d.string()); }), "cannot read the joint path");
+  std::filesystem::remove_all(d);
 }

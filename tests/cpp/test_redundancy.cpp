@@ -11,6 +11,7 @@
 #include "curvetrack/error.hpp"
 #include "curvetrack/kinematics.hpp"
 #include "curvetrack/redundancy/box_qp.hpp"
+#include "curvetrack/curve_library.hpp"
 #include "curvetrack/poe_kinematics.hpp"
 #include "curvetrack/redundancy/placement.hpp"
 #include "curvetrack/redundancy/speed_limits.hpp"
@@ -25,18 +26,11 @@ namespace {
 const std::vector<std::string> kSearch = {CURVETRACK_SOURCE_DIR "/robots"};
 const char* kRobots[] = {"abb_irb6640_180_255", "fanuc_m710ic_70"};
 
-// Curve 1 of the published method (curve frame), n points evenly spaced in x.
+// Curve 1 of the published method (curve frame, the built-in definition), n points.
 void curve1(int n, Points3& P, Points3& N) {
-  P.resize(n, 3);
-  N.resize(n, 3);
-  for (int i = 0; i < n; ++i) {
-    const double x = 1000.0 * i / (n - 1);
-    const double y = 30.0 * std::sin(0.54 * (M_PI / 180.0) * (x / 1000.0) * x);
-    const double z = 25.4 * (50.8 * 50.8 - y * y) / (50.8 * 50.8);
-    P.row(i) << x, y, z;
-    Eigen::Vector3d nv(0.0, 2.0 * 25.4 * y / (50.8 * 50.8), 1.0);
-    N.row(i) = -nv.normalized().transpose();
-  }
+  const Curve c = builtin_curve("curve1", {{"points", static_cast<double>(n)}});
+  P = c.positions();
+  N = c.normals();
 }
 
 // Baseline-like placement: curve x along base y, the curve normal (about -z in the curve frame) along

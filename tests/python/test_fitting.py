@@ -140,3 +140,14 @@ def test_orientation_zones_and_short_segment_merge(abb):
     assert [f.begin for f in merged.fits[1:]] == [f.end for f in merged.fits[:-1]]
     with pytest.raises(ct.InvalidInputError, match="min_segment_length_mm"):
         fitting.fit_greedy(F, thr, min_segment_length_mm=-1.0)
+
+
+def test_read_resolved_path_names_the_bad_file(tmp_path):
+    (tmp_path / "curve.csv").write_text("x,y,z,nx,ny,nz\n1000,0,800,0,0,-1\n1000,10,800,0,0,-1\n")
+    (tmp_path / "curve_js.csv").write_text("q1,q2,q3,q4,q5,q6\n0,0.1,0.2,0,0.5,0\n0,0.1,0.2,0,0.5,0.01\n")
+    P, N, Q = fitting.read_resolved_path(tmp_path)
+    assert P.shape == (2, 3) and N.shape == (2, 3) and Q.shape == (2, 6)
+    assert Q[1, 5] == 0.01 and P[1, 1] == 10.0
+    (tmp_path / "curve_js.csv").write_text("q1,q2,q3,q4,q5,q6\n0,0.1,0.2,0,0.5,0\n")
+    with pytest.raises(ValueError, match="2 points but curve_js.csv 1 joint rows"):
+        fitting.read_resolved_path(tmp_path)

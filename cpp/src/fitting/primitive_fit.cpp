@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <sstream>
 
 #include <Eigen/Eigenvalues>
 
+#include "curvetrack/curve.hpp"
 #include "curvetrack/error.hpp"
 
 namespace curvetrack::fitting {
@@ -76,6 +79,51 @@ void FitThresholds::validate() const {
   if (!(std::isfinite(max_normal_error_rad) && max_normal_error_rad > 0))
     throw InvalidInputError("FitThresholds.max_normal_error_rad must be finite and > 0, got " +
                             std::to_string(max_normal_error_rad));
+}
+
+ResolvedPath ResolvedPath::read(const std::string& folder) {
+  const std::string curve_file = folder + "/curve.csv", joints_file = folder + "/curve_js.csv";
+  CurveOptions co;
+  co.drop_repeated = false;          // rows must stay aligned with curve_js.csv
+  co.normal_tangent_warn_deg = 90.0;  // a recorded path: no advice on its normals
+  const Curve c = Curve::read_csv(curve_file, co);
+  std::ifstream in(joints_file);
+  if (!in) throw InvalidInputError(joints_file + ": cannot read the joint path");
+  std::vector<Vector6d> rows;
+  std::string line;
+  for (int lineno = 1; std::getline(in, line); ++lineno) {
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    std::stringstream ss(line);
+    std::string cell;
+    Vector6d q;
+    int k = 0;
+    bool numeric = true;
+    while (std::getline(ss, cell, ',')) {
+      char* end = nullptr;
+      const double v = std::strtod(cell.c_str(), &end);
+      if (end == cell.c_str()) {
+        numeric = false;
+        break;
+      }
+      if (k < 6) q[k] = v;
+      ++k;
+    }
+    if (!numeric) {
+      if (lineno == 1) continue;  // the header q1..q6
+      throw InvalidInputError(joints_file + ":" + std::to_string(lineno) + ": a value is not a number");
+    }
+    if (k != 6)
+      throw InvalidInputError(joints_file + ":" + std::to_string(lineno) + ": expected 6 joint values (rad), got " +
+                              std::to_string(k));
+    rows.push_back(q);
+  }
+  if (static_cast<Eigen::Index>(rows.size()) != c.size())
+    throw InvalidInputError(folder + ": curve.csv has " + std::to_string(c.size()) + " points but curve_js.csv " +
+                            std::to_string(rows.size()) + " joint rows");
+  ResolvedPath rp{c.positions(), c.normals(), JointArray(static_cast<Eigen::Index>(rows.size()), 6)};
+  for (std::size_t i = 0; i < rows.size(); ++i) rp.joints_rad.row(static_cast<Eigen::Index>(i)) = rows[i].transpose();
+  rp.validate();
+  return rp;
 }
 
 void ResolvedPath::validate() const {

@@ -61,6 +61,10 @@ struct ResolvedPath {
   /// InvalidInputError naming the row: mismatched sizes, fewer than 2 points, NaN/inf, zero normals,
   /// a point repeating the previous one (within 1e-9 mm).
   void validate() const;
+  /// Reads a folder holding curve.csv (x,y,z,nx,ny,nz in the base frame, mm) and curve_js.csv
+  /// (q1..q6, rad), one row per point, as the RobotStudio recordings and the redundancy-resolution
+  /// output store them.  InvalidInputError naming the file and line; the result is validated.
+  static ResolvedPath read(const std::string& folder);
 };
 
 /// A TCP state on the path: position (mm), rotation (base frame) and joints (rad).
