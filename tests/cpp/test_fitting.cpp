@@ -565,8 +565,7 @@ FitResult fit_v50_z1(const PathFitter& F, double thr, bool smooth_orientation = 
 
 // Runs the greedy program of curve 1 at v50 / z1 through the emulator and compares the executed max
 // position error with the fit's.
-void check_low_speed_execution(bool dynamics) {
-  const PathFitter F(abb(), gun(), curve1_5000());
+void check_low_speed_execution(const PathFitter& F, bool dynamics) {
   for (double thr : {0.02, 0.1}) {
     const FitResult r = fit_v50_z1(F, thr);
     const controller::Controller ctl(abb(), gun(), controller::ControllerProfile::for_robot(abb()));
@@ -583,11 +582,15 @@ void check_low_speed_execution(bool dynamics) {
     EXPECT_NEAR(rep.summary.max_position_error_mm, r.report.max_position_error_mm, 0.05)
         << "threshold " << thr << " mm, dynamics " << dynamics << ": worst executed sample at s = "
         << rep.summary.worst_position.s_mm << " mm";
-    EXPECT_NEAR(rep.summary.max_normal_error_rad, r.report.max_normal_error_rad, 1e-3) << "threshold " << thr;
+    // The reference reproduces the fit's normal error; the servo model adds its wrist deflection
+    // (about 0.5 deg at v50 on the blade), far inside the 3 deg specification.
+    EXPECT_NEAR(rep.summary.max_normal_error_rad, r.report.max_normal_error_rad, dynamics ? 0.02 : 1e-3)
+        << "threshold " << thr;
     // It really ran the curve at about v50.
-    EXPECT_GT(rep.summary.counted_samples, 4000);
+    const double length = F.arc_length_mm()[F.size() - 1];
+    EXPECT_GT(rep.summary.counted_samples, 0.9 * length / 50.0 / 0.004);
     EXPECT_NEAR(rep.summary.mean_speed_mm_s, 50.0, 2.5);
-    EXPECT_NEAR(rep.summary.counted_path_length_mm, F.arc_length_mm()[F.size() - 1], 5.0);
+    EXPECT_NEAR(rep.summary.counted_path_length_mm, length, 5.0);
   }
 }
 
@@ -595,7 +598,20 @@ void check_low_speed_execution(bool dynamics) {
 
 // The controller's reference path (vendor semantics, corner zones, MoveC circle points, time law; no
 // servo model) of a fitted program.
-TEST(FittingEmulator, ReferencePathShowsThePredictedError) { check_low_speed_execution(false); }
+TEST(FittingEmulator, ReferencePathShowsThePredictedError) {
+  check_low_speed_execution(PathFitter(abb(), gun(), curve1_5000()), false);
+}
+
+// With the servo model, on the RobotStudio blade recording's own resolved path: the executed max error
+// is the predicted one (0.0225 vs 0.0198 mm, 0.0969 vs 0.0996 mm); without the widened orientation
+// zones it is 0.23 / 0.30 mm.  (On curve 1 the servo model's deflection under the path's own joint
+// accelerations adds 0.04-0.08 mm at v50 whatever the fit: see bench/fitting.py.)
+TEST(FittingEmulator, ServoModelShowsThePredictedErrorOnTheRecordedBlade) {
+  CURVETRACK_SKIP_WITHOUT_SHARED();
+  const std::string dir = CURVETRACK_SHARED_DIR "/rsdata/blade";
+  ASSERT_TRUE(std::filesystem::exists(dir + "/curve_js.csv")) << dir;
+  check_low_speed_execution(PathFitter(abb(), gun(), ResolvedPath::read(dir)), true);
+}
 
 
 namespace {
