@@ -85,15 +85,24 @@ AccelerationTable AccelerationTable::read_csv(const std::string& path) {
 }
 
 double AccelerationTable::lookup(int slot, double q2, double q3) const {
+  if (slot < 0 || slot > 5) throw InvalidInputError("acceleration table slot " + std::to_string(slot) + " is not in 0..5");
+  return lookup_all(q2, q3)[slot];
+}
+
+std::array<double, 6> AccelerationTable::lookup_all(double q2, double q3) const {
   std::size_t i, j;
   double wi, wj;
   locate(q2_grid_rad, q2, i, wi);
   locate(q3_grid_rad, q3, j, wj);
   const std::size_t n3 = q3_grid_rad.size();
-  const std::vector<double>& v = values[slot];
   const std::size_t i1 = std::min(i + 1, q2_grid_rad.size() - 1), j1 = std::min(j + 1, n3 - 1);
-  return (1 - wi) * ((1 - wj) * v[i * n3 + j] + wj * v[i * n3 + j1]) +
-         wi * ((1 - wj) * v[i1 * n3 + j] + wj * v[i1 * n3 + j1]);
+  std::array<double, 6> out;
+  for (int k = 0; k < 6; ++k) {
+    const std::vector<double>& v = values[k];
+    out[k] = (1 - wi) * ((1 - wj) * v[i * n3 + j] + wj * v[i * n3 + j1]) +
+             wi * ((1 - wj) * v[i1 * n3 + j] + wj * v[i1 * n3 + j1]);
+  }
+  return out;
 }
 
 AccelerationLimits::AccelerationLimits(const Vector6d& constant_rad_s2) : constant_(constant_rad_s2) {
@@ -111,16 +120,19 @@ AccelerationLimits::AccelerationLimits(const Vector6d& constant_rad_s2, Accelera
 
 Vector6d AccelerationLimits::at(const Vector6d& q) const {
   Vector6d a = constant_;
-  if (has_table_)
-    for (int j = 0; j < 3; ++j)
-      a[j] = std::min(table_.lookup(2 * j, q[1], q[2]), table_.lookup(2 * j + 1, q[1], q[2]));
+  if (has_table_) {
+    const std::array<double, 6> t = table_.lookup_all(q[1], q[2]);
+    for (int j = 0; j < 3; ++j) a[j] = std::min(t[2 * j], t[2 * j + 1]);
+  }
   return a;
 }
 
 Vector6d AccelerationLimits::at(const Vector6d& q, const Vector6d& acceleration) const {
   Vector6d a = constant_;
-  if (has_table_)
-    for (int j = 0; j < 3; ++j) a[j] = table_.lookup(2 * j + (acceleration[j] < 0 ? 1 : 0), q[1], q[2]);
+  if (has_table_) {
+    const std::array<double, 6> t = table_.lookup_all(q[1], q[2]);
+    for (int j = 0; j < 3; ++j) a[j] = t[2 * j + (acceleration[j] < 0 ? 1 : 0)];
+  }
   return a;
 }
 

@@ -320,14 +320,18 @@ Speed abb_speed(const std::string& name) {
     s.v_tcp_mm_s = kAbbVmaxTcpMmS;
     return s;
   }
-  for (double v : kAbbSpeedsMmS) {
-    const std::string n = "v" + std::to_string(static_cast<int>(v));
-    if (l == n) {
-      s.kind = SpeedKind::Predefined;
-      s.name = n;
-      s.v_tcp_mm_s = v;
-      return s;
-    }
+  // "v<digits>": compared by number, so that checking a program's speeds builds no strings.
+  const bool v_digits = l.size() > 1 && l.size() < 8 && l[0] == 'v' &&
+                        std::all_of(l.begin() + 1, l.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
+  if (v_digits && l[1] != '0') {
+    const double n = std::stod(l.substr(1));
+    for (double v : kAbbSpeedsMmS)
+      if (v == n) {
+        s.kind = SpeedKind::Predefined;
+        s.name = l;
+        s.v_tcp_mm_s = v;
+        return s;
+      }
   }
   throw InvalidInputError("unknown ABB speed '" + name + "' (known: " + join(abb_speed_names()) +
                           "; other values: a custom speeddata)");

@@ -1,7 +1,5 @@
 #include "curvetrack/poe_kinematics.hpp"
 
-#include <Eigen/LU>
-
 #include <cmath>
 
 #include "curvetrack/error.hpp"
@@ -18,6 +16,35 @@ inline Eigen::Matrix3d rodrigues(const Eigen::Vector3d& w, double q) {
        y * x * v + z * s, c + y * y * v, y * z * v - x * s,
        z * x * v - y * s, z * y * v + x * s, c + z * z * v;
   return R;
+}
+
+// Solves A x = b in place (b becomes x) by Gaussian elimination with partial pivoting.  Eigen's
+// PartialPivLU runs its dynamic-stride kernel even for a fixed 6x6 matrix, which made it the largest
+// single cost of the emulator's Newton steps; with the loop bounds known the compiler unrolls this.
+// Returns false for a (numerically) singular A.
+inline bool solve_6x6(Jacobian6d A, Vector6d& b) {
+  for (int k = 0; k < 6; ++k) {
+    int p = k;
+    for (int r = k + 1; r < 6; ++r)
+      if (std::abs(A(r, k)) > std::abs(A(p, k))) p = r;
+    if (!(std::abs(A(p, k)) > 1e-300)) return false;
+    if (p != k) {
+      A.row(k).swap(A.row(p));
+      std::swap(b[k], b[p]);
+    }
+    const double inv = 1.0 / A(k, k);
+    for (int r = k + 1; r < 6; ++r) {
+      const double f = A(r, k) * inv;
+      for (int c = k + 1; c < 6; ++c) A(r, c) -= f * A(k, c);
+      b[r] -= f * b[k];
+    }
+  }
+  for (int k = 5; k >= 0; --k) {
+    double x = b[k];
+    for (int c = k + 1; c < 6; ++c) x -= A(k, c) * b[c];
+    b[k] = x / A(k, k);
+  }
+  return true;
 }
 
 }  // namespace
@@ -107,7 +134,7 @@ Vector6d PoeKinematics::pose_error(const Pose& target, const Pose& current) {
   return e;
 }
 
-double PoeKinematics::solve_near(const Pose& target, Vector6d& q, int max_iterations) const {
+double PoeKinematics::solve_near(const Pose& target, Vector6d& q, int max_iterations, double final_step_rad) const {
   Pose pose;
   Jacobian6d J;
   double err = 0.0;
@@ -118,14 +145,15 @@ double PoeKinematics::solve_near(const Pose& target, Vector6d& q, int max_iterat
     // Converged well below any physical meaning (the logs resolve ~1e-4 mm); quadratic convergence
     // makes the next step negligible.
     if (it == max_iterations || (e.head<3>().norm() < 1e-7 && e.tail<3>().norm() < 1e-10)) break;
-    Vector6d dq = J.partialPivLu().solve(e);
-    if (!dq.allFinite()) break;
+    Vector6d dq = e;
+    if (!solve_6x6(J, dq) || !dq.allFinite()) break;
     const double m = dq.cwiseAbs().maxCoeff();
     if (m > 0.5) dq *= 0.5 / m;
     q += dq;
-    // Newton converges quadratically: after a step below 1e-6 rad the residual is ~1e-12 (mm, rad),
-    // so the confirming FK would only cost time.
-    if (m < 1e-6) return 1e3 * m * m;
+    // Newton converges quadratically: after a step of m rad the residual is about |d2x/dq2| m^2 / 2,
+    // with |d2x/dq2| below ~3000 mm for these arms (1e-7 mm and ~1e-10 rad for m = 1e-5 rad, the
+    // convergence test above), so the confirming FK would only cost time.
+    if (m < final_step_rad) return 1.5e3 * m * m;
   }
   return err;
 }

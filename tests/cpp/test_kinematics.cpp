@@ -161,3 +161,38 @@ TEST(PoeKinematics, MatchesKdlAndNewtonRecoversTheJoints) {
   bad.translation().x() = NAN;
   EXPECT_THROW(PoeKinematics(r, bad), InvalidInputError);
 }
+
+TEST(PoeKinematics, NewtonStopsOnTheStepSizeWithinItsResidualBound) {
+  const RobotModel r = RobotModel::load("abb_irb6640_180_255", kSearch);
+  const PoeKinematics poe(r, r.tool("paint_gun").flange_T_tcp);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int t = 0; t < 200; ++t) {
+    Vector6d q;
+    for (int j = 0; j < 6; ++j) q[j] = 0.8 * u(rng);
+    q[4] = 0.6 + 0.3 * u(rng);  // away from the wrist singularity
+    const Pose target = poe.fk(q);
+    for (double final_step : {1e-5, 1e-4}) {
+      Vector6d seed = q;
+      for (int j = 0; j < 6; ++j) seed[j] += 2e-3 * u(rng);
+      poe.solve_near(target, seed, 12, final_step);
+      // The residual after a last step of m rad is ~1.5e3 m^2 mm (and rad * 1000), quadratic convergence.
+      const Vector6d e = PoeKinematics::pose_error(target, poe.fk(seed));
+      const double bound = std::max(1e-7, 1.5e3 * final_step * final_step);
+      EXPECT_LT(e.head<3>().norm(), bound) << "trial " << t << ", final step " << final_step;
+      EXPECT_LT(1e3 * e.tail<3>().norm(), bound) << "trial " << t << ", final step " << final_step;
+    }
+  }
+  // At a wrist singularity, reaching for an orientation the wrist cannot turn to in one step: the
+  // Newton step is clamped, the joints stay finite, and the returned error says it did not converge.
+  Vector6d q = Vector6d::Zero();
+  q[1] = 0.3;
+  q[2] = 0.2;
+  Pose target = poe.fk(q);
+  target.linear() = target.linear() * Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  Vector6d seed = q;
+  const double err = poe.solve_near(target, seed, 1);
+  EXPECT_TRUE(seed.allFinite());
+  EXPECT_TRUE(std::isfinite(err));
+  EXPECT_GT(err, 1e-3);
+}

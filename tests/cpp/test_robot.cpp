@@ -2,9 +2,11 @@
 // clear errors for bad model files.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <random>
 
 #include "curvetrack/error.hpp"
 #include "curvetrack/robot.hpp"
@@ -126,6 +128,33 @@ TEST(Robot, AccelerationTableBilinearClampedAndDirectional) {
   q[1] = 5.0;
   q[2] = 5.0;
   EXPECT_NEAR(r.acceleration_limits().at(q)[0], t.values[0].back(), 1e-12);
+}
+
+TEST(Robot, AccelerationTableLookupAllIsBilinearInEverySlot) {
+  const RobotModel r = RobotModel::load("abb_irb6640_180_255", kSearch);
+  const AccelerationTable& t = r.acceleration_limits().table();
+  const std::vector<double>&g2 = t.q2_grid_rad, &g3 = t.q3_grid_rad;
+  const std::size_t n3 = g3.size();
+  // Seeded random points over the grid and a margin beyond it (clamped to the edge).
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> q2(g2.front() - 0.3, g2.back() + 0.3), q3(g3.front() - 0.3, g3.back() + 0.3);
+  for (int n = 0; n < 200; ++n) {
+    const double a = q2(rng), b = q3(rng);
+    const double ac = std::clamp(a, g2.front(), g2.back()), bc = std::clamp(b, g3.front(), g3.back());
+    std::size_t i = 0, j = 0;
+    while (i + 2 < g2.size() && ac > g2[i + 1]) ++i;
+    while (j + 2 < n3 && bc > g3[j + 1]) ++j;
+    const double wi = (ac - g2[i]) / (g2[i + 1] - g2[i]), wj = (bc - g3[j]) / (g3[j + 1] - g3[j]);
+    const std::array<double, 6> all = t.lookup_all(a, b);
+    for (int k = 0; k < 6; ++k) {
+      const std::vector<double>& v = t.values[k];
+      const double expected = (1 - wi) * (1 - wj) * v[i * n3 + j] + (1 - wi) * wj * v[i * n3 + j + 1] +
+                              wi * (1 - wj) * v[(i + 1) * n3 + j] + wi * wj * v[(i + 1) * n3 + j + 1];
+      EXPECT_NEAR(all[k], expected, 1e-9 * std::abs(expected)) << "slot " << k << " at (" << a << ", " << b << ")";
+      EXPECT_EQ(all[k], t.lookup(k, a, b));
+    }
+  }
+  EXPECT_CONTAINS(message_of([&] { t.lookup(6, 0.0, 0.0); }), "slot 6");
 }
 
 TEST(Robot, BadModelsGiveClearErrors) {

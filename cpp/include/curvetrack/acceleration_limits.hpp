@@ -26,6 +26,8 @@ struct AccelerationTable {
 
   /// Bilinear value of slot k (2*joint + direction) at (q2, q3), clamped at the grid edge.
   double lookup(int slot, double q2_rad, double q3_rad) const;
+  /// All six slots at (q2, q3): the grid cell is located once (the hot loops need every slot).
+  std::array<double, 6> lookup_all(double q2_rad, double q3_rad) const;
 };
 
 /// Acceleration limits of all six joints.

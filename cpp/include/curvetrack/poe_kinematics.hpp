@@ -29,10 +29,12 @@ class PoeKinematics {
   void fk_jacobian(const Vector6d& q, Pose& pose, Jacobian6d& J) const;
 
   /// Newton iterations on `q` (warm start) towards `target`; at most `max_iterations` steps, stops
-  /// early below 1e-7 mm / 1e-10 rad or after a step below 1e-6 rad.  Returns the final position
-  /// error (mm) + orientation error (rad) * 1000.  Steps are clamped to 0.5 rad per joint so that a
-  /// bad seed cannot explode.
-  double solve_near(const Pose& target, Vector6d& q, int max_iterations = 8) const;
+  /// early below 1e-7 mm / 1e-10 rad or after a step below `final_step_rad` (Newton converges
+  /// quadratically: after a step of m rad the residual is ~1.5e3 m^2 mm, 1e-7 mm for the default).
+  /// Returns the final position error (mm) + orientation error (rad) * 1000, estimated from the last
+  /// step when it stops on the step size.  Steps are clamped to 0.5 rad per joint so that a bad seed
+  /// cannot explode.
+  double solve_near(const Pose& target, Vector6d& q, int max_iterations = 8, double final_step_rad = 1e-5) const;
 
   /// 6-vector pose error [p_target - p; rotation vector of R_target R^T] (mm, rad), base frame.
   static Vector6d pose_error(const Pose& target, const Pose& current);

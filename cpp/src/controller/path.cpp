@@ -15,6 +15,9 @@ namespace {
 constexpr int kCartesianBlendNodes = 17;  // p' is cubic in u on lines: Simpson is exact
 constexpr int kJointBlendNodes = 65;
 constexpr double kWalkStepMm = 25.0;
+// Newton's last step at the time law's nodes: 1e-4 rad leaves ~1.5e-5 mm and ~1e-8 rad, the size of
+// the Hermite interpolation error between the nodes (a few mm apart) and far below the logs' 1e-4 mm.
+constexpr double kNodeFinalStepRad = 1e-4;
 
 std::string prim(int k) { return "primitive " + std::to_string(k); }
 
@@ -369,14 +372,15 @@ Path::Path(const PoeKinematics& kin, const ControllerProfile& profile, const Vec
         sp.node_dp.resize(n);
         Eigen::Vector3d pos = p.position(p.length - din);
         const double h = 1.0 / (n - 1);
+        // Velocity at the nodes and at the midpoints between them (Simpson's rule on each interval).
+        std::vector<Eigen::Vector3d> v_mid(n);
         for (int k = 0; k < n; ++k) {
-          const double u = k * h;
+          sp.node_dp[k] = vel(k * h);
           if (k > 0) {
-            const Eigen::Vector3d v0 = vel(u - h), vm = vel(u - 0.5 * h), v1 = vel(u);
-            pos += h / 6.0 * (v0 + 4.0 * vm + v1);
+            v_mid[k] = vel((k - 0.5) * h);
+            pos += h / 6.0 * (sp.node_dp[k - 1] + 4.0 * v_mid[k] + sp.node_dp[k]);
           }
           sp.node_p[k] = pos;
-          sp.node_dp[k] = vel(u);
         }
         const Eigen::Vector3d err = q.position(dout) - sp.node_p[n - 1];
         for (int k = 0; k < n; ++k) {
@@ -387,7 +391,7 @@ Path::Path(const PoeKinematics& kin, const ControllerProfile& profile, const Vec
         sp.node_s.assign(n, 0.0);
         for (int k = 1; k < n; ++k) {
           const double um = (k - 0.5) * h;
-          const double vm = (vel(um) + err * smoothstep_d(um)).norm();
+          const double vm = (v_mid[k] + err * smoothstep_d(um)).norm();
           sp.node_s[k] = sp.node_s[k - 1] + h / 6.0 * (sp.node_dp[k - 1].norm() + 4.0 * vm + sp.node_dp[k].norm());
         }
       } else {
@@ -515,7 +519,7 @@ PathSample Path::evaluate(double s, Vector6d& q) const {
     const double sigma = sp.sigma0 + (s - sp.s0);
     if (pc.cartesian()) {
       const Pose T = make_pose(pc.position(sigma - pc.sigma0), orientation_at_sigma(sigma, sp.piece));
-      const double err = kin_.solve_near(T, q, 8);
+      const double err = kin_.solve_near(T, q, 8, kNodeFinalStepRad);
       if (!(err < 1e-3))
         throw UnreachableError(prim(pc.primitive) + ": IK fails along the path at s = " + std::to_string(s) + " mm");
       out.position = T.translation();
@@ -544,7 +548,7 @@ PathSample Path::evaluate(double s, Vector6d& q) const {
     const Eigen::Vector3d p = h00 * sp.node_p[k] + h10 * h * sp.node_dp[k] + h01 * sp.node_p[k + 1] + h11 * h * sp.node_dp[k + 1];
     const double sigma = sp.sigma0 + u * (sp.sigma1 - sp.sigma0);
     const Pose T = make_pose(p, orientation_at_sigma(sigma, sp.piece));
-    const double err = kin_.solve_near(T, q, 8);
+    const double err = kin_.solve_near(T, q, 8, kNodeFinalStepRad);
     if (!(err < 1e-3))
       throw UnreachableError(prim(pc.primitive) + ": IK fails in the corner path at s = " + std::to_string(s) + " mm");
     out.position = T.translation();
