@@ -37,6 +37,7 @@ bench: $(STAMPS)/python-package $(STAMPS)/cpp-build
 	$(CPP_BUILD)/bench/cpp/bench_emulator
 	$(VPY) bench/emulator.py
 	$(VPY) bench/fidelity.py --data ../shared/rsdata --out build/fidelity
+	$(VPY) bench/adjustment.py
 
 deps: $(STAMPS)/apt
 

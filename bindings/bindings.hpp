@@ -27,5 +27,6 @@ void init_metrics(py::module_& m);
 void init_controller(py::module_& m);
 void init_redundancy(py::module_& m);
 void init_fitting(py::module_& m);
+void init_adjustment(py::module_& m);
 
 }  // namespace curvetrack::py_bindings

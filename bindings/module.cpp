@@ -64,4 +64,5 @@ PYBIND11_MODULE(_core, m) {
   cb::init_controller(m);
   cb::init_redundancy(m);
   cb::init_fitting(m);
+  cb::init_adjustment(m);
 }

@@ -135,6 +135,7 @@ void init_redundancy(py::module_& parent) {
       .def(py::init<>())
       .def_readwrite("tool_roll", &PlacementOptions::tool_roll)
       .def_readwrite("limit_margin_rad", &PlacementOptions::limit_margin_rad)
+      .def_readwrite("wrist_margin_rad", &PlacementOptions::wrist_margin_rad)
       .def_readwrite("floor_z_mm", &PlacementOptions::floor_z_mm);
 
   py::class_<SearchBox>(m, "SearchBox", "Bounds of [rx, ry, rz, tx, ty, tz, theta]")
@@ -153,6 +154,7 @@ void init_redundancy(py::module_& parent) {
       .def_readonly("failed_point", &CandidateResult::failed_point)
       .def_property_readonly("reason", [](const CandidateResult& r) { return std::string(to_string(r.reason)); })
       .def_readonly("limit_distance_rad", &CandidateResult::limit_distance_rad)
+      .def_readonly("wrist_angle_rad", &CandidateResult::wrist_angle_rad)
       .def_readonly("message", &CandidateResult::message);
 
   py::class_<CandidateDetail>(m, "CandidateDetail")

@@ -149,6 +149,16 @@ Primitive Primitive::move_c(const Target& via, const Target& target, const Speed
   return p;
 }
 
+Target retarget(const Target& target, const Pose& pose, const InverseKinematics& ik, const Vector6d& seed) {
+  const IkSolution sol = ik.nearest(pose, seed);
+  Target t = target;
+  t.pose = TcpPose::from_pose(pose);
+  t.joints_rad = sol.q;
+  if (target.confdata) t.confdata = abb_confdata(ik, sol.q);
+  if (target.fanuc_config) t.fanuc_config = fanuc_config(ik, sol.q).to_string();
+  return t;
+}
+
 bool Primitive::operator==(const Primitive& o) const {
   return type == o.type && target == o.target && via == o.via && speed == o.speed && zone == o.zone &&
          allow_collinear_via == o.allow_collinear_via && tool == o.tool && metadata == o.metadata;

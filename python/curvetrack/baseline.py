@@ -50,7 +50,8 @@ def baseline_placement(robot: _core.RobotModel, curve, tool: str | np.ndarray = 
     """The baseline placement of `curve` (a curvetrack.Curve or (positions, normals)), resolved on the
     full curve.  Raises UnreachableError when no branch tracks the curve at this pose."""
     P, N = curve_arrays(curve)
-    problem, idx = make_problem(robot, tool, P, N, search_points, limit_margin_rad)
+    # The rule fixes the pose: no wrist margin (a baseline near a wrist singularity is what the rule gives).
+    problem, idx = make_problem(robot, tool, P, N, search_points, limit_margin_rad, wrist_margin_rad=0.0)
     T = baseline_pose(robot, P, N, tool)
     kin = _core.Kinematics(robot, tool) if isinstance(tool, str) else _core.Kinematics(robot, np.asarray(tool))
     best = None

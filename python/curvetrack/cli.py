@@ -10,11 +10,11 @@ from . import summary
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    """Built-in defaults: both robots' kinematics, then curve1 planned on the IRB 6640."""
+    """Built-in defaults: both robots' kinematics, then the main job on curve1 for the IRB 6640."""
     from pathlib import Path
 
     from .curves import builtin_curve
-    from .pipeline import plan_curve
+    from .pipeline import run_job
     from .robots import load_robot
 
     robots = args.robots or ["abb_irb6640_180_255", "fanuc_m710ic_70"]
@@ -22,18 +22,21 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         print(summary.kinematics_summary(name, tool=args.tool))
         print()
     robot = load_robot(robots[0])
-    print(f"curve1 on {robot.name}: placement, joint path and motion program")
+    print(f"curve1 on {robot.name}: placement, joint path, motion program, waypoint adjustment and speed")
     progress = None if args.quiet else _ProgressBar(args.generations)
     try:
-        plan = plan_curve(robot, builtin_curve("curve1"), args.tool, generations=args.generations, callback=progress)
+        job = run_job(robot, builtin_curve("curve1"), args.tool, generations=args.generations, callback=progress)
     finally:
         if progress is not None:
             progress.close()
-    print(plan.summary())
+    print(job.summary())
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    plan.program.save(out / "curve1_program.json")
-    print(f"  program written to {out / 'curve1_program.json'}")
+    job.plan.program.save(out / "curve1_program.json")
+    print(f"  planned program written to {out / 'curve1_program.json'}")
+    if job.speed.found:
+        job.program.save(out / "curve1_adjusted_program.json")
+        print(f"  adjusted program at {job.speed.speed_mm_s:.1f} mm/s written to {out / 'curve1_adjusted_program.json'}")
     return 0
 
 

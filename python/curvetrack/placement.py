@@ -91,10 +91,11 @@ def subsample_indices(n: int, count: int) -> np.ndarray:
 
 
 def make_problem(robot, tool, P, N, search_points: int, limit_margin_rad: float,
-                 tool_roll: Optional[ToolRollOptions] = None):
+                 tool_roll: Optional[ToolRollOptions] = None, wrist_margin_rad: float = 0.1):
     idx = subsample_indices(len(P), search_points)
     opts = _r.PlacementOptions()
     opts.limit_margin_rad = float(limit_margin_rad)
+    opts.wrist_margin_rad = float(wrist_margin_rad)
     if tool_roll is not None:
         opts.tool_roll = tool_roll
     return _r.PlacementProblem(robot, tool, P[idx], N[idx], opts), idx
@@ -130,7 +131,7 @@ def finalize_placement(problem, robot, tool, P, N, x, branch: int, *, method: st
 def optimize_placement(robot: _core.RobotModel, curve, tool: str | np.ndarray = "paint_gun", *,
                        seed: int = 0, search_points: int = 500, branches: Optional[Sequence[int]] = None,
                        strategy: str = "best1bin", popsize: int = 15, maxiter: int = 150, tol: float = 1e-8, threads: int = 2,
-                       limit_margin_rad: float = 0.2, refine_evaluations: int = 300,
+                       limit_margin_rad: float = 0.2, wrist_margin_rad: float = 0.1, refine_evaluations: int = 300,
                        refine_algorithm: str = "bobyqa", refine_starts: int = 4, box: Optional[SearchBox] = None,
                        use_baseline_seed: bool = True, time_limit_s: Optional[float] = None,
                        profile_points: Optional[int] = None, tool_roll: Optional[ToolRollOptions] = None,
@@ -143,7 +144,7 @@ def optimize_placement(robot: _core.RobotModel, curve, tool: str | np.ndarray = 
     UnreachableError when no candidate is feasible."""
     t_start = time.perf_counter()
     P, N = curve_arrays(curve)
-    problem, _ = make_problem(robot, tool, P, N, search_points, limit_margin_rad, tool_roll)
+    problem, _ = make_problem(robot, tool, P, N, search_points, limit_margin_rad, tool_roll, wrist_margin_rad)
     branch_list = list(range(8)) if branches is None else [int(b) for b in branches]
     if not branch_list or any(b < 0 or b > 7 for b in branch_list):
         raise _core.InvalidInputError("optimize_placement: branches must be a non-empty list of indices 0..7")

@@ -22,6 +22,7 @@
 #include "curvetrack/metrics.hpp"
 #include "curvetrack/redundancy/tool_roll.hpp"
 
+#include "test_paths.hpp"
 #include "test_support.hpp"
 
 using namespace curvetrack;
@@ -38,33 +39,7 @@ const RobotModel& abb() {
 }
 Pose gun() { return abb().tool("paint_gun").flange_T_tcp; }
 
-// Curve 1 placed baseline-like (curve x along base y, its normal -z along base +x, centroid near
-// (2/3 x0, y0, z0/2) of the home TCP, moved along base x in 50 mm steps until the path is trackable:
-// the exact baseline centre puts J3 just beyond its limit at the first point) and resolved by the
-// tool-roll solver.
-ResolvedPath curve1_path(int points) {
-  const Curve c = builtin_curve("curve1", {{"points", static_cast<double>(points)}});
-  Kinematics k(abb(), "paint_gun");
-  const Eigen::Vector3d h = k.fk(Vector6d::Zero()).translation();
-  Pose T = Pose::Identity();
-  Eigen::Matrix3d R;
-  R.col(0) = Eigen::Vector3d::UnitY();
-  R.col(2) = -Eigen::Vector3d::UnitX();
-  R.col(1) = R.col(2).cross(R.col(0));
-  T.linear() = R;
-  const redundancy::ToolRollSolver solver(abb(), gun());
-  for (double dx : {0.0, 50.0, -50.0, 100.0, -100.0, 150.0, 200.0}) {
-    const Eigen::Vector3d centre(2.0 / 3.0 * h.x() + dx, h.y(), h.z() / 2.0);
-    T.translation() = centre - R * c.positions().colwise().mean().transpose();
-    const Curve placed = c.transformed(T);
-    for (int b = 0; b < 8; ++b) {
-      const redundancy::ToolRollResult res =
-          solver.resolve(placed.positions(), placed.normals(), 0.0, IkBranch{(b & 4) == 0, (b & 2) == 0, (b & 1) != 0});
-      if (res.success) return ResolvedPath{placed.positions(), placed.normals(), res.joints};
-    }
-  }
-  throw std::runtime_error("curve1 cannot be resolved near the baseline placement");
-}
+ResolvedPath curve1_path(int points) { return curvetrack::testing::curve1_baseline_like(abb(), gun(), points); }
 
 const ResolvedPath& curve1_5000() {
   static const ResolvedPath p = curve1_path(5000);

@@ -406,3 +406,45 @@ TEST(RedundancyToolRoll, JointWeightsSteerTheFreeRollAndOptionsAreValidated) {
   bad.max_iterations = 0;
   EXPECT_THROW(ToolRollSolver(r, Pose::Identity(), bad), InvalidInputError);
 }
+
+// The wrist margin: a tracked candidate whose J4 and J6 axes come closer than the margin is penalised
+// (graded by how close), the angle is reported either way, and the margin is validated.
+TEST(RedundancyPlacement, WristMarginPenalisesNearSingularCandidates) {
+  const RobotModel r = RobotModel::load("abb_irb6640_180_255", kSearch);
+  Points3 P, N;
+  curve1(300, P, N);
+  PlacementOptions none;
+  none.wrist_margin_rad = 0.0;
+  const PlacementProblem free(r, r.tool("paint_gun").flange_T_tcp, P, N, none);
+  const Decision x = free.decision_of(curve1_pose(centre_for(r), P), 0.0);
+  int b = 0;
+  CandidateResult ok;
+  for (; b < 8; ++b) {
+    ok = free.evaluate(x, IkBranch{(b & 4) == 0, (b & 2) == 0, (b & 1) != 0});
+    if (ok.feasible) break;
+  }
+  ASSERT_TRUE(ok.feasible);
+  const IkBranch branch{(b & 4) == 0, (b & 2) == 0, (b & 1) != 0};
+  // The angle itself, from the resolved joints: J5 between the two axes (spherical wrist).
+  const CandidateDetail d = free.evaluate_detail(x, branch);
+  const double q5 = d.tool_roll.joints.col(4).cwiseAbs().minCoeff();
+  PlacementOptions tight;
+  tight.wrist_margin_rad = std::min(1.5, q5 + 0.2);
+  const PlacementProblem strict(r, r.tool("paint_gun").flange_T_tcp, P, N, tight);
+  const CandidateResult pen = strict.evaluate(x, branch);
+  EXPECT_NEAR(pen.wrist_angle_rad, q5, 1e-9);
+  EXPECT_FALSE(pen.feasible);
+  EXPECT_GT(pen.objective, 1.0);
+  EXPECT_LT(pen.objective, 1000.0);
+  EXPECT_NEAR(pen.objective, 1.0 + 999.0 * (tight.wrist_margin_rad - q5) / tight.wrist_margin_rad, 1e-9);
+  EXPECT_NE(pen.message.find("wrist comes within"), std::string::npos) << pen.message;
+  // Below the angle the same candidate is feasible with the same speed as without a margin.
+  PlacementOptions loose;
+  loose.wrist_margin_rad = 0.5 * q5;
+  const CandidateResult fine = PlacementProblem(r, r.tool("paint_gun").flange_T_tcp, P, N, loose).evaluate(x, branch);
+  EXPECT_TRUE(fine.feasible);
+  EXPECT_EQ(fine.objective, ok.objective);
+  PlacementOptions bad;
+  bad.wrist_margin_rad = 2.0;
+  EXPECT_THROW(PlacementProblem(r, r.tool("paint_gun").flange_T_tcp, P, N, bad), InvalidInputError);
+}

@@ -59,6 +59,11 @@ struct Target {
   bool operator!=(const Target& o) const { return !(*this == o); }
 };
 
+/// `target` moved to `pose`: joints by IK nearest `seed` (so the arm configuration stays), and its ABB
+/// confdata / FANUC configuration, when it carries one, recomputed from them.  UnreachableError when
+/// `pose` has no IK solution.
+Target retarget(const Target& target, const Pose& pose, const InverseKinematics& ik, const Vector6d& seed);
+
 struct Primitive {
   MotionType type = MotionType::MoveL;
   Target target;

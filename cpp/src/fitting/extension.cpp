@@ -39,18 +39,11 @@ struct Extender {
   }
   // A pose target replacing `old`: joints nearest the old ones, vendor configuration recomputed.
   Target retarget(const Target& old, const Pose& pose, const Vector6d& seed, const std::string& where) const {
-    Target t = old;
-    IkSolution sol;
     try {
-      sol = ik.nearest(pose, seed);
+      return curvetrack::retarget(old, pose, ik, seed);
     } catch (const UnreachableError& e) {
       throw UnreachableError("extend_program: the extended " + where + " is unreachable: " + e.what());
     }
-    t.pose = TcpPose::from_pose(pose);
-    t.joints_rad = sol.q;
-    if (old.confdata) t.confdata = abb_confdata(ik, sol.q);
-    if (old.fanuc_config) t.fanuc_config = fanuc_config(ik, sol.q).to_string();
-    return t;
   }
   Target joint_target(const Target& old, const Vector6d& q, const std::string& where) const {
     if (!robot.within_limits(q))

@@ -32,6 +32,8 @@ void PlacementOptions::validate() const {
   tool_roll.validate();
   if (!(limit_margin_rad >= 0) || !std::isfinite(limit_margin_rad))
     throw InvalidInputError("PlacementOptions: limit_margin_rad must be finite and >= 0");
+  if (!(wrist_margin_rad >= 0) || !(wrist_margin_rad < M_PI / 2))
+    throw InvalidInputError("PlacementOptions: wrist_margin_rad must be in [0, pi/2)");
   if (!std::isfinite(floor_z_mm)) throw InvalidInputError("PlacementOptions: floor_z_mm must be finite");
 }
 
@@ -131,6 +133,24 @@ CandidateResult PlacementProblem::evaluate_into(const Decision& x, const IkBranc
     r.message = "the path comes within " + std::to_string(tr.min_limit_distance_rad) + " rad of a joint limit";
     if (d) d->tool_roll = std::move(tr);
     return r;
+  }
+  if (options_.wrist_margin_rad > 0) {
+    double wrist = M_PI / 2;
+    Eigen::Vector3d p;
+    Eigen::Matrix3d R;
+    Jacobian6d J;
+    for (Eigen::Index i = 0; i < tr.joints.rows(); ++i) {
+      solver_.kinematics().fk_jacobian(tr.joints.row(i).transpose(), p, R, J);
+      const Eigen::Vector3d w4 = J.block<3, 1>(3, 3), w6 = J.block<3, 1>(3, 5);
+      wrist = std::min(wrist, std::atan2(w4.cross(w6).norm(), std::abs(w4.dot(w6))));
+    }
+    r.wrist_angle_rad = wrist;
+    if (wrist < options_.wrist_margin_rad) {
+      r.objective = 1.0 + 999.0 * (options_.wrist_margin_rad - wrist) / options_.wrist_margin_rad;
+      r.message = "the wrist comes within " + std::to_string(wrist) + " rad of its singularity";
+      if (d) d->tool_roll = std::move(tr);
+      return r;
+    }
   }
   SpeedLimitProfile sp = path_speed_limits(robot_, tr.joints, s_);
   r.feasible = true;

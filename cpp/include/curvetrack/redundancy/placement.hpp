@@ -9,6 +9,7 @@
 //     below the floor                      3000 + min(1000, depth below the floor in mm)
 //     tracking fails at point k of N       1000 + 1000 (1 - k / N)
 //     path within `limit_margin` of a limit   1 + 999 (margin - distance) / margin
+//     wrist within `wrist_margin` of singular 1 + 999 (margin - angle) / margin
 // so any feasible candidate beats any penalised one, and the penalties still point the search
 // towards feasibility.  All methods are const and thread-safe.
 #pragma once
@@ -28,6 +29,11 @@ using DecisionArray = Eigen::Matrix<double, Eigen::Dynamic, 7, Eigen::RowMajor>;
 struct PlacementOptions {
   ToolRollOptions tool_roll;
   double limit_margin_rad = 0.2;  ///< candidates whose path comes closer to a joint bound are penalised
+  /// ... or whose wrist comes closer to singular (angle between the J4 and J6 axes, rad).  The tool-roll
+  /// resolution passes a wrist singularity smoothly, but a program's linear moves between waypoints
+  /// there need the wrist to spin: the controller slows down (the blade's optimum without this margin
+  /// crossed q5 = 0 and its speed stopped being uniform at any programmed speed).
+  double wrist_margin_rad = 0.1;
   double floor_z_mm = 0.0;        ///< every placed curve point must have z >= floor_z_mm
   void validate() const;
 };
@@ -46,6 +52,7 @@ struct CandidateResult {
   int failed_point = -1;
   TrackFailure reason = TrackFailure::None;
   double limit_distance_rad = 0;
+  double wrist_angle_rad = 0;  ///< smallest angle between the J4 and J6 axes along the path (tracked candidates)
   std::string message;       ///< why it was penalised ("" when feasible)
 };
 

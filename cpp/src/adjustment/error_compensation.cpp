@@ -1,0 +1,381 @@
+#include "curvetrack/adjustment/error_compensation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
+
+#include "curvetrack/error.hpp"
+
+namespace curvetrack::adjustment {
+namespace {
+
+std::string where_of(const Program& program, std::size_t i) {
+  return "primitive " + std::to_string(i) + " (" + to_string(program.primitives[i].type) + ")";
+}
+
+void check_range(double v, double lo, double hi, bool lo_open, bool hi_open, const char* name) {
+  const bool ok = std::isfinite(v) && (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+  if (!ok) {
+    std::ostringstream os;
+    os << "waypoint adjustment: " << name << " = " << v << " must be in " << (lo_open ? "(" : "[") << lo << ", " << hi
+       << (hi_open ? ")" : "]");
+    throw InvalidInputError(os.str());
+  }
+}
+
+// The counted sample nearest to p (mm), or -1 when nothing is counted.
+Eigen::Index nearest_counted_sample(const TrackingSamples& s, const Eigen::Vector3d& p) {
+  Eigen::Index best = -1;
+  double best_d2 = std::numeric_limits<double>::infinity();
+  for (Eigen::Index i = 0; i < s.tcp_mm.rows(); ++i) {
+    if (!s.counted[i]) continue;
+    const double d2 = (s.tcp_mm.row(i).transpose() - p).squaredNorm();
+    if (d2 < best_d2) {
+      best_d2 = d2;
+      best = i;
+    }
+  }
+  return best;
+}
+
+// Rotation vector (base frame) taking the unit vector a onto the unit vector b.
+Eigen::Vector3d rotation_between(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const Eigen::Vector3d c = a.cross(b);
+  const double sn = c.norm(), cs = a.dot(b);
+  if (sn < 1e-15) return Eigen::Vector3d::Zero();  // aligned (opposite normals are rejected upstream)
+  return c / sn * std::atan2(sn, cs);
+}
+
+// Error vector (executed TCP - desired point, mm) at arc length s of the curve: linear between the two
+// counted samples whose nearest points bracket s (the nearest one alone at the ends).
+Eigen::Vector3d error_at(const TrackingSamples& smp, double s) {
+  Eigen::Index best = -1;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (Eigen::Index i = 0; i < smp.s_mm.size(); ++i) {
+    if (!smp.counted[i]) continue;
+    const double d = std::abs(smp.s_mm[i] - s);
+    if (d < best_d) {
+      best_d = d;
+      best = i;
+    }
+  }
+  if (best < 0) throw InvalidInputError("waypoint adjustment: an execution has no counted samples");
+  const Eigen::Vector3d e0 = smp.error_mm.row(best).transpose();
+  for (Eigen::Index j : {best - 1, best + 1}) {
+    if (j < 0 || j >= smp.s_mm.size() || !smp.counted[j]) continue;
+    const double s0 = smp.s_mm[best], s1 = smp.s_mm[j];
+    if ((s - s0) * (s1 - s) >= 0 && s1 != s0) {
+      const double f = (s - s0) / (s1 - s0);
+      return (1 - f) * e0 + f * smp.error_mm.row(j).transpose();
+    }
+  }
+  return e0;
+}
+
+// Target `i` of `program` moved by dp (mm), orientation kept, joints by IK nearest its own.
+void shift_target(Program& program, std::size_t i, const Eigen::Vector3d& dp, const InverseKinematics& ik) {
+  Target& t = program.primitives[i].target;
+  Pose T = t.pose->to_pose();
+  T.translation() += dp;
+  try {
+    t = retarget(t, T, ik, t.joints_rad ? *t.joints_rad : program.start_joints());
+  } catch (const UnreachableError& e) {
+    throw UnreachableError("waypoint adjustment: " + where_of(program, i) + " target moved by " +
+                           std::to_string(dp.norm()) + " mm is unreachable: " + e.what());
+  }
+}
+
+}  // namespace
+
+void GradientOptions::check() const {
+  if (max_peaks < 1) throw InvalidInputError("waypoint adjustment: gradient max_peaks must be >= 1");
+  if (breakpoints_per_peak < 1) throw InvalidInputError("waypoint adjustment: gradient breakpoints_per_peak must be >= 1");
+  check_range(peak_fraction, 0.0, 1.0, true, false, "gradient peak_fraction");
+  check_range(perturbation_mm, 0.0, 10.0, true, false, "gradient perturbation_mm");
+  check_range(step, 0.0, 1.0, true, false, "gradient step");
+  check_range(damping, 0.0, 1.0, false, false, "gradient damping");
+  check_range(breakpoint_gate_mm, 0.0, std::numeric_limits<double>::max(), true, false, "gradient breakpoint_gate_mm");
+}
+
+void CompensationOptions::check() const {
+  check_range(position_gain, 0.0, 2.0, true, true, "position_gain");
+  check_range(orientation_gain, 0.0, 2.0, false, true, "orientation_gain");
+  check_range(endpoint_gain_factor, 1.0, 2.0, false, false, "endpoint_gain_factor");
+  check_range(breakpoint_gate_mm, 0.0, std::numeric_limits<double>::max(), true, false, "breakpoint_gate_mm");
+}
+
+void AdjustmentOptions::check() const {
+  compensation.check();
+  gradient.check();
+  if (max_iterations < 0) throw InvalidInputError("waypoint adjustment: max_iterations must be >= 0");
+  if (patience < 1) throw InvalidInputError("waypoint adjustment: patience must be >= 1");
+  check_range(target_position_error_mm, 0.0, std::numeric_limits<double>::max(), false, false,
+              "target_position_error_mm");
+}
+
+std::vector<std::size_t> breakpoint_primitives(const Program& program, const CurveDistance& curve, double gate_mm) {
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i < program.primitives.size(); ++i) {
+    const Target& t = program.primitives[i].target;
+    if (!t.pose) continue;  // a MoveJ to joints only: no Cartesian target to move
+    if (curve.nearest(t.pose->position_mm).distance_mm <= gate_mm) out.push_back(i);
+  }
+  return out;
+}
+
+Program compensate_errors(const Program& program, const InverseKinematics& ik, const TrackingReport& executed,
+                          const CurveDistance& curve, const CompensationOptions& options,
+                          std::vector<WaypointUpdate>* updates) {
+  options.check();
+  const TrackingSamples& s = executed.samples;
+  if (s.tcp_mm.rows() == 0 || s.counted.size() != s.tcp_mm.rows() || !s.counted.any())
+    throw InvalidInputError("waypoint adjustment: the tracking report has no counted samples (was the curve run?)");
+  const std::vector<std::size_t> bps = breakpoint_primitives(program, curve, options.breakpoint_gate_mm);
+  if (bps.empty()) {
+    std::ostringstream os;
+    os << "waypoint adjustment: no target of the program lies within " << options.breakpoint_gate_mm
+       << " mm of the curve (is the program for this curve, in the same frame?)";
+    throw InvalidInputError(os.str());
+  }
+  if (updates) updates->clear();
+  Program out = program;
+  // One point (target or circle point) of primitive i.
+  auto move_point = [&](std::size_t i, bool via, double factor) {
+    Target& tgt = via ? *out.primitives[i].via : out.primitives[i].target;
+    const Pose T0 = tgt.pose->to_pose();
+    const Eigen::Index k = nearest_counted_sample(s, T0.translation());
+    WaypointUpdate u;
+    u.primitive = i;
+    u.via = via;
+    u.sample = k;
+    u.s_mm = s.s_mm[k];
+    const Eigen::Vector3d v = s.nearest_mm.row(k).transpose() - s.tcp_mm.row(k).transpose();
+    const Eigen::Vector3d w = rotation_between(s.tool_z.row(k).transpose().normalized(),
+                                               s.desired_normal.row(k).transpose().normalized());
+    u.position_error_mm = v.norm();
+    u.normal_error_rad = w.norm();
+    u.delta_position_mm = factor * options.position_gain * v;
+    u.delta_rotation_rad = factor * options.orientation_gain * w;
+    Pose T = T0;
+    T.translation() += u.delta_position_mm;
+    if (u.delta_rotation_rad.norm() > 0)
+      T.linear() = Eigen::AngleAxisd(u.delta_rotation_rad.norm(), u.delta_rotation_rad.normalized()).toRotationMatrix() *
+                   T0.linear();
+    // Seed: the point's own joints when it has them (the intended configuration), else the previous target's.
+    Vector6d seed;
+    if (tgt.joints_rad) {
+      seed = *tgt.joints_rad;
+    } else if (i > 0 && out.primitives[i - 1].target.joints_rad) {
+      seed = *out.primitives[i - 1].target.joints_rad;
+    } else {
+      seed = program.start_joints();
+    }
+    try {
+      tgt = retarget(tgt, T, ik, seed);
+    } catch (const UnreachableError& e) {
+      throw UnreachableError("waypoint adjustment: " + where_of(program, i) + (via ? " circle point" : " target") +
+                             " moved by " + std::to_string(u.delta_position_mm.norm()) + " mm is unreachable: " + e.what());
+    }
+    if (updates) updates->push_back(u);
+  };
+  for (std::size_t n = 0; n < bps.size(); ++n) {
+    const std::size_t i = bps[n];
+    const double factor = (n == 0 || n + 1 == bps.size()) ? options.endpoint_gain_factor : 1.0;
+    if (options.adjust_via && out.primitives[i].type == MotionType::MoveC && out.primitives[i].via &&
+        out.primitives[i].via->pose)
+      move_point(i, true, 1.0);
+    move_point(i, false, factor);
+  }
+  return out;
+}
+
+WaypointAdjuster::WaypointAdjuster(const controller::Controller& controller, const TrackingEvaluator& evaluator)
+    : controller_(controller), evaluator_(evaluator), ik_(controller.robot(), controller.flange_T_tcp()) {}
+
+void WaypointAdjuster::measure(const Program& program, const controller::EmulationOptions& emulation,
+                               controller::EmulationResult& execution, TrackingReport& tracking) const {
+  execution = controller_.run(program, emulation);
+  Eigen::VectorXd t(static_cast<Eigen::Index>(execution.t.size()));
+  for (Eigen::Index i = 0; i < t.size(); ++i) t[i] = execution.t[static_cast<std::size_t>(i)];
+  Kinematics kin(controller_.robot(), controller_.flange_T_tcp());
+  evaluator_.evaluate(kin, t, execution.q, tracking);
+}
+
+Program WaypointAdjuster::gradient_step(const Program& program, const TrackingReport& tracking,
+                                       const GradientOptions& options, const controller::EmulationOptions& emulation,
+                                       std::vector<WaypointUpdate>* updates, int* executions) const {
+  options.check();
+  const TrackingSamples& smp = tracking.samples;
+  if (smp.s_mm.size() == 0 || !smp.counted.any())
+    throw InvalidInputError("waypoint adjustment: the tracking report has no counted samples (was the curve run?)");
+  const CurveDistance& curve = evaluator_.curve();
+  // Breakpoints (every target with a pose near the curve) and their arc lengths.
+  const std::vector<std::size_t> bps = breakpoint_primitives(program, curve, options.breakpoint_gate_mm);
+  if (bps.empty()) throw InvalidInputError("waypoint adjustment: the program has no target near the curve");
+  std::vector<double> bs(bps.size());
+  for (std::size_t n = 0; n < bps.size(); ++n) bs[n] = curve.nearest(program.primitives[bps[n]].target.pose->position_mm).s_mm;
+  // Peaks: the worst counted sample between consecutive breakpoints (in arc length).
+  std::vector<std::pair<double, Eigen::Index>> worst(bps.size() + 1, {-1.0, -1});
+  std::vector<double> sorted_bs = bs;
+  std::sort(sorted_bs.begin(), sorted_bs.end());
+  double global = 0.0;
+  for (Eigen::Index i = 0; i < smp.s_mm.size(); ++i) {
+    if (!smp.counted[i]) continue;
+    const std::size_t cell = static_cast<std::size_t>(std::upper_bound(sorted_bs.begin(), sorted_bs.end(), smp.s_mm[i]) - sorted_bs.begin());
+    const double e = smp.position_error_mm[i];
+    if (e > worst[cell].first) worst[cell] = {e, i};
+    global = std::max(global, e);
+  }
+  std::vector<std::pair<double, Eigen::Index>> peaks;
+  for (const auto& w : worst)
+    if (w.second >= 0 && w.first >= options.peak_fraction * global) peaks.push_back(w);
+  std::sort(peaks.begin(), peaks.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  if (static_cast<int>(peaks.size()) > options.max_peaks) peaks.resize(static_cast<std::size_t>(options.max_peaks));
+  // Breakpoints moved: for each peak the nearest ones by arc length (indices into bps).
+  std::vector<std::size_t> moved;
+  for (const auto& pk : peaks) {
+    std::vector<std::size_t> order(bps.size());
+    for (std::size_t n = 0; n < order.size(); ++n) order[n] = n;
+    const double sp = smp.s_mm[pk.second];
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return std::abs(bs[a] - sp) < std::abs(bs[b] - sp);
+    });
+    for (int k = 0; k < options.breakpoints_per_peak && k < static_cast<int>(order.size()); ++k) moved.push_back(order[k]);
+  }
+  std::sort(moved.begin(), moved.end());
+  moved.erase(std::unique(moved.begin(), moved.end()), moved.end());
+  const Eigen::Index P = static_cast<Eigen::Index>(peaks.size()), B = static_cast<Eigen::Index>(moved.size());
+  Eigen::VectorXd e(3 * P);
+  std::vector<double> peak_s(peaks.size());
+  for (Eigen::Index p = 0; p < P; ++p) {
+    peak_s[p] = smp.s_mm[peaks[p].second];
+    e.segment<3>(3 * p) = error_at(smp, peak_s[p]);
+  }
+  // Forward differences through the emulator.
+  Eigen::MatrixXd J(3 * P, 3 * B);
+  controller::EmulationResult exe;
+  TrackingReport rep;
+  for (Eigen::Index b = 0; b < B; ++b) {
+    for (int d = 0; d < 3; ++d) {
+      Program pp = program;
+      shift_target(pp, bps[moved[b]], options.perturbation_mm * Eigen::Vector3d::Unit(d), ik_);
+      measure(pp, emulation, exe, rep);
+      for (Eigen::Index p = 0; p < P; ++p)
+        J.block<3, 1>(3 * p, 3 * b + d) = (error_at(rep.samples, peak_s[p]) - e.segment<3>(3 * p)) / options.perturbation_mm;
+    }
+  }
+  if (executions) *executions = static_cast<int>(3 * B);
+  // Damped least squares (Levenberg-Marquardt): breakpoints that barely affect the peaks would get huge
+  // moves from a plain pseudo-inverse; then no breakpoint moves further than the worst peak error.
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  const Eigen::VectorXd& sv = svd.singularValues();
+  const double lambda = options.damping * (sv.size() > 0 ? sv[0] : 0.0);
+  Eigen::VectorXd coef = svd.matrixU().transpose() * e;
+  for (Eigen::Index k = 0; k < sv.size(); ++k) coef[k] *= sv[k] / (sv[k] * sv[k] + lambda * lambda + 1e-300);
+  Eigen::VectorXd dp = -options.step * (svd.matrixV() * coef);
+  double longest = 0.0;
+  for (Eigen::Index b = 0; b < B; ++b) longest = std::max(longest, dp.segment<3>(3 * b).norm());
+  const double limit = peaks.empty() ? 0.0 : peaks.front().first;
+  if (longest > limit && longest > 0) dp *= limit / longest;
+  if (updates) updates->clear();
+  Program out = program;
+  for (Eigen::Index b = 0; b < B; ++b) {
+    const std::size_t i = bps[moved[b]];
+    const Eigen::Vector3d d = dp.segment<3>(3 * b);
+    if (!d.allFinite()) throw Error("waypoint adjustment: the gradient step is not finite (internal error)");
+    shift_target(out, i, d, ik_);
+    if (updates) {
+      WaypointUpdate u;
+      u.primitive = i;
+      u.s_mm = bs[moved[b]];
+      u.delta_position_mm = d;
+      updates->push_back(u);
+    }
+  }
+  return out;
+}
+
+AdjustmentResult WaypointAdjuster::run(const Program& program, const AdjustmentOptions& options) const {
+  options.check();
+  AdjustmentResult best;
+  // Start targets, for the accumulated shift of each one.
+  std::vector<Eigen::Vector3d> start_pos(program.primitives.size(), Eigen::Vector3d::Zero());
+  for (std::size_t i = 0; i < program.primitives.size(); ++i)
+    if (program.primitives[i].target.pose) start_pos[i] = program.primitives[i].target.pose->position_mm;
+
+  Program current = program;
+  controller::EmulationResult exe;
+  TrackingReport rep;
+  std::vector<WaypointUpdate> updates;
+  int since_best = 0, stage = 0, next_stage = 1, executions = 1;
+  double scale = 1.0;  // gain (stage 1) or step (stage 2) factor, halved after a step that did not help
+  for (int it = 0;; ++it) {
+    measure(current, options.emulation, exe, rep);
+    const TrackingSummary& sm = rep.summary;
+    AdjustmentIteration h;
+    h.iteration = it;
+    h.stage = stage;
+    h.executions = executions;
+    h.max_position_error_mm = sm.max_position_error_mm;
+    h.mean_position_error_mm = sm.mean_position_error_mm;
+    h.max_normal_error_rad = sm.max_normal_error_rad;
+    h.mean_speed_mm_s = sm.mean_speed_mm_s;
+    h.speed_cv = sm.speed_cv;
+    h.cycle_time_s = exe.cycle_time_s;
+    h.passed = sm.passed;
+    for (std::size_t i = 0; i < current.primitives.size(); ++i)
+      if (current.primitives[i].target.pose)
+        h.max_waypoint_shift_mm = std::max(h.max_waypoint_shift_mm, (current.primitives[i].target.pose->position_mm - start_pos[i]).norm());
+    best.history.push_back(h);
+    const bool on_target = options.target_position_error_mm > 0 &&
+                           sm.max_position_error_mm < options.target_position_error_mm &&
+                           (!options.target_needs_spec || (sm.normal_ok && sm.speed_ok));
+    // The program that reaches the target is the result even if an earlier one had a lower error
+    // without meeting the rest of the spec.
+    if (it == 0 || on_target || sm.max_position_error_mm < best.tracking.summary.max_position_error_mm) {
+      best.program = current;
+      best.execution = exe;
+      best.tracking = rep;
+      best.best_iteration = it;
+      best.last_updates = updates;
+      since_best = 0;
+    } else {
+      ++since_best;
+    }
+    if (on_target) {
+      best.reached_target = true;
+      break;
+    }
+    if (it >= options.max_iterations) break;
+    if (since_best >= options.patience) {
+      if (next_stage != 1 || !options.use_gradient) break;
+      next_stage = 2;  // the error-direction steps stalled: differentiate the peaks instead
+      since_best = 0;
+      scale = 1.0;
+    }
+    // The next step starts from the best program so far: a step that made things worse is undone and
+    // retried at half the gain (the same step again would give the same execution).
+    if (since_best > 0) scale *= 0.5;
+    stage = next_stage;
+    if (stage == 1) {
+      CompensationOptions step = options.compensation;
+      step.position_gain *= scale;
+      step.orientation_gain *= scale;
+      current = compensate_errors(best.program, ik_, best.tracking, evaluator_.curve(), step, &updates);
+      executions = 1;
+    } else {
+      GradientOptions step = options.gradient;
+      step.step *= scale;
+      int runs = 0;
+      current = gradient_step(best.program, best.tracking, step, options.emulation, &updates, &runs);
+      executions = runs + 1;
+    }
+  }
+  return best;
+}
+
+}  // namespace curvetrack::adjustment

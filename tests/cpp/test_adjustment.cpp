@@ -1,0 +1,245 @@
+// Waypoint adjustment, error-direction stage: the executed error falls, the breakpoints move against
+// it and only they move, the loop keeps the best program, and bad input gives clear errors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <algorithm>
+#include <memory>
+
+#include "curvetrack/adjustment/error_compensation.hpp"
+#include "curvetrack/adjustment/speed_search.hpp"
+#include "curvetrack/fitting/equal_spacing.hpp"
+#include "curvetrack/fitting/extension.hpp"
+#include "curvetrack/fitting/greedy_fitting.hpp"
+
+#include "test_paths.hpp"
+#include "test_support.hpp"
+
+using namespace curvetrack;
+using namespace curvetrack::adjustment;
+using curvetrack::testing::message_of;
+
+namespace {
+
+const std::vector<std::string> kSearch = {CURVETRACK_SOURCE_DIR "/robots"};
+
+const RobotModel& abb() {
+  static const RobotModel r = RobotModel::load("abb_irb6640_180_255", kSearch);
+  return r;
+}
+Pose gun() { return abb().tool("paint_gun").flange_T_tcp; }
+
+const fitting::ResolvedPath& curve1() {
+  static const fitting::ResolvedPath p = curvetrack::testing::curve1_baseline_like(abb(), gun(), 5000);
+  return p;
+}
+
+// The greedy program of curve 1 (threshold in mm) at `speed` / `zone`, extended at both ends.
+Program fitted_program(double threshold_mm, const std::string& speed, const std::string& zone, double extension_mm) {
+  const fitting::PathFitter F(abb(), gun(), curve1());
+  fitting::GreedyOptions o;
+  o.thresholds.max_position_error_mm = threshold_mm;
+  o.program.speed = abb_speed(speed);
+  o.program.zone = abb_zone(zone);
+  const fitting::FitResult r = fitting::fit_greedy(F, o);
+  return fitting::extend_program(r.program, abb(), gun(), fitting::ExtensionOptions{extension_mm, extension_mm});
+}
+
+}  // namespace
+
+// The rule itself, on a synthetic execution: a TCP path running parallel to the curve at a constant
+// offset moves every breakpoint by -gain * offset (twice that at the first and last), and the targets
+// far from the curve (the approach) stay.
+TEST(WaypointAdjustment, ErrorDirectionStepMovesBreakpointsAgainstTheError) {
+  const Program p = fitted_program(0.1, "v500", "z10", 100.0);
+  const TrackingEvaluator ev(curve1().positions_mm, curve1().normals);
+  const Eigen::Vector3d offset(0.3, -0.2, 0.1);
+  const Eigen::Index n = curve1().positions_mm.rows();
+  Points3 tcp = curve1().positions_mm.rowwise() + offset.transpose();
+  Eigen::VectorXd t = Eigen::VectorXd::LinSpaced(n, 0.0, 2.0);
+  const TrackingReport rep = ev.evaluate(t, tcp, curve1().normals);
+  ASSERT_TRUE(rep.samples.counted.any());
+  CompensationOptions o;
+  o.position_gain = 0.5;
+  o.orientation_gain = 0.0;
+  o.adjust_via = false;
+  std::vector<WaypointUpdate> ups;
+  const InverseKinematics ik(abb(), gun());
+  const Program q = compensate_errors(p, ik, rep, ev.curve(), o, &ups);
+  const std::vector<std::size_t> bps = breakpoint_primitives(p, ev.curve(), o.breakpoint_gate_mm);
+  ASSERT_GE(bps.size(), 5u);
+  ASSERT_EQ(ups.size(), bps.size());
+  for (std::size_t k = 0; k < bps.size(); ++k) {
+    const std::size_t i = bps[k];
+    const Eigen::Vector3d moved = q.primitives[i].target.pose->position_mm - p.primitives[i].target.pose->position_mm;
+    // The error seen is the offset's component normal to the curve at the matched sample.
+    const Eigen::Vector3d err = rep.samples.error_mm.row(ups[k].sample).transpose();
+    const double factor = (k == 0 || k + 1 == bps.size()) ? 2.0 : 1.0;
+    EXPECT_LT((moved + factor * 0.5 * err).norm(), 1e-9) << "primitive " << i;
+    EXPECT_GT(err.norm(), 0.05) << "primitive " << i;
+    EXPECT_LE(err.norm(), offset.norm() + 1e-9) << "primitive " << i;
+    // The joints follow the moved pose on the same arm configuration.
+    const Pose T = Kinematics(abb(), gun()).fk(*q.primitives[i].target.joints_rad);
+    EXPECT_LT((T.translation() - q.primitives[i].target.pose->position_mm).norm(), 1e-6);
+    EXPECT_EQ(ik.branch_of(*q.primitives[i].target.joints_rad), ik.branch_of(*p.primitives[i].target.joints_rad));
+  }
+  // With adjust_via the MoveC circle points move by the same rule (gain 1 at every one).
+  o.adjust_via = true;
+  const Program qv = compensate_errors(p, ik, rep, ev.curve(), o, &ups);
+  int vias = 0;
+  for (const WaypointUpdate& u : ups) {
+    if (!u.via) continue;
+    ++vias;
+    const Eigen::Vector3d moved = qv.primitives[u.primitive].via->pose->position_mm - p.primitives[u.primitive].via->pose->position_mm;
+    EXPECT_LT((moved + 0.5 * rep.samples.error_mm.row(u.sample).transpose()).norm(), 1e-9) << u.primitive;
+  }
+  int movec = 0;
+  for (std::size_t i : bps) movec += p.primitives[i].type == MotionType::MoveC;
+  EXPECT_EQ(vias, movec);
+  EXPECT_GT(movec, 0);
+  o.adjust_via = false;
+  // The approach MoveJ (to the extension start, 100 mm off the curve) is a breakpoint only within the gate.
+  o.breakpoint_gate_mm = 50.0;
+  const std::vector<std::size_t> near = breakpoint_primitives(p, ev.curve(), o.breakpoint_gate_mm);
+  EXPECT_LT(near.size(), bps.size());
+  const Program r = compensate_errors(p, ik, rep, ev.curve(), o);
+  for (std::size_t i = 0; i < p.primitives.size(); ++i)
+    if (std::find(near.begin(), near.end(), i) == near.end()) EXPECT_EQ(r.primitives[i], p.primitives[i]) << i;
+}
+
+// The loop on the emulator (servo model on): curve 1 fitted at 0.02 mm, run at v50 / z1, where the
+// servo's deflection under the path's own joint accelerations triples the fit's error.
+TEST(WaypointAdjustment, LoopLowersTheExecutedErrorAndKeepsTheBestProgram) {
+  const controller::Controller ctl(abb(), gun(), controller::ControllerProfile::for_robot(abb()));
+  const TrackingEvaluator ev(curve1().positions_mm, curve1().normals);
+  const WaypointAdjuster adj(ctl, ev);
+  const Program p = fitted_program(0.02, "v50", "z1", 20.0);
+  AdjustmentOptions o;
+  o.max_iterations = 12;
+  const AdjustmentResult r = adj.run(p, o);
+  ASSERT_GE(r.history.size(), 2u);
+  const double first = r.history.front().max_position_error_mm, last = r.tracking.summary.max_position_error_mm;
+  EXPECT_GT(first, 0.1);
+  EXPECT_LT(last, 0.75 * first);
+  EXPECT_LT(r.tracking.summary.mean_position_error_mm, 0.75 * r.history.front().mean_position_error_mm);
+  // Both stages ran, the best is the minimum of the history, and the best program re-executes to it.
+  EXPECT_EQ(r.history[1].stage, 1);
+  EXPECT_EQ(r.history.back().stage, 2);
+  EXPECT_GT(r.history.back().executions, 3);
+  double mn = 1e9;
+  for (const auto& h : r.history) mn = std::min(mn, h.max_position_error_mm);
+  EXPECT_DOUBLE_EQ(last, mn);
+  EXPECT_DOUBLE_EQ(r.history[static_cast<std::size_t>(r.best_iteration)].max_position_error_mm, last);
+  controller::EmulationResult exe;
+  TrackingReport rep;
+  adj.measure(r.program, o.emulation, exe, rep);
+  EXPECT_DOUBLE_EQ(rep.summary.max_position_error_mm, last);
+  // Sub-millimetre moves; the speed stays uniform.
+  EXPECT_LT(r.history.back().max_waypoint_shift_mm, 1.0);
+  EXPECT_LT(r.tracking.summary.speed_cv, 0.01);
+  // Deterministic.
+  const AdjustmentResult again = adj.run(p, o);
+  EXPECT_EQ(again.program, r.program);
+  // A target reached early stops the loop there.
+  o.target_position_error_mm = 0.11;
+  const AdjustmentResult early = adj.run(p, o);
+  EXPECT_TRUE(early.reached_target);
+  EXPECT_LT(early.tracking.summary.max_position_error_mm, 0.11);
+  EXPECT_LT(early.history.size(), r.history.size());
+}
+
+TEST(WaypointAdjustment, BadInputIsNamed) {
+  const controller::Controller ctl(abb(), gun(), controller::ControllerProfile::for_robot(abb()));
+  const TrackingEvaluator ev(curve1().positions_mm, curve1().normals);
+  const WaypointAdjuster adj(ctl, ev);
+  const Program p = fitted_program(0.1, "v50", "z1", 20.0);
+  AdjustmentOptions o;
+  o.compensation.position_gain = 0.0;
+  EXPECT_CONTAINS(message_of([&] { adj.run(p, o); }), "position_gain");
+  o = AdjustmentOptions();
+  o.compensation.orientation_gain = NAN;
+  EXPECT_CONTAINS(message_of([&] { adj.run(p, o); }), "orientation_gain");
+  o = AdjustmentOptions();
+  o.gradient.step = 1.5;
+  EXPECT_CONTAINS(message_of([&] { adj.run(p, o); }), "gradient step");
+  o = AdjustmentOptions();
+  o.patience = 0;
+  EXPECT_CONTAINS(message_of([&] { adj.run(p, o); }), "patience");
+  // A program for another place: no target near the curve.
+  controller::EmulationResult exe;
+  TrackingReport rep;
+  adj.measure(p, o.emulation, exe, rep);
+  Program far = p;
+  for (Primitive& pr : far.primitives)
+    if (pr.target.pose) pr.target.pose->position_mm.z() += 1000.0;
+  const InverseKinematics ik(abb(), gun());
+  EXPECT_CONTAINS(message_of([&] { compensate_errors(far, ik, rep, ev.curve()); }), "no target of the program lies within");
+  // A report without counted samples.
+  TrackingReport empty = rep;
+  empty.samples.counted.setConstant(false);
+  EXPECT_CONTAINS(message_of([&] { compensate_errors(p, ik, empty, ev.curve()); }), "no counted samples");
+  EXPECT_CONTAINS(message_of([&] { adj.gradient_step(p, empty, GradientOptions(), o.emulation); }), "no counted samples");
+}
+
+// Speed search: bisection brackets the pass/fail boundary within the tolerance, adjustment raises the
+// speed, and the result is a passing trial.
+TEST(SpeedSearch, BisectionBracketsTheFastestPassingSpeed) {
+  const controller::Controller ctl(abb(), gun(), controller::ControllerProfile::for_robot(abb()));
+  const TrackingEvaluator ev(curve1().positions_mm, curve1().normals);
+  const WaypointAdjuster adj(ctl, ev);
+  const fitting::PathFitter F(abb(), gun(), curve1());
+  fitting::ProgramOptions po;
+  po.zone = abb_zone("z10");
+  const Program p = fitting::extend_program(fitting::fit_equal_spacing(F, 100, po).program, abb(), gun(),
+                                            fitting::ExtensionOptions{100.0, 100.0});
+  SpeedSearchOptions o;
+  o.min_mm_s = 50.0;
+  o.max_mm_s = 400.0;
+  o.tolerance_mm_s = 10.0;
+  std::vector<double> found;
+  for (bool adjust : {false, true}) {
+    o.adjust = adjust;
+    const SpeedSearchResult r = fastest_passing_speed(adj, p, o);
+    ASSERT_TRUE(r.found) << "adjust " << adjust;
+    ASSERT_GE(r.trials.size(), 3u);
+    double lowest_fail = 1e9;
+    for (const SpeedTrial& t : r.trials) {
+      if (t.passed) EXPECT_LE(t.speed_mm_s, r.speed_mm_s + 1e-9);
+      else lowest_fail = std::min(lowest_fail, t.speed_mm_s);
+      // Without adjustment every trial is one execution; with it, a trial ends as soon as it passes.
+      if (!adjust) EXPECT_EQ(t.iterations, 0);
+      if (adjust && t.iterations == 0) EXPECT_TRUE(t.passed);
+    }
+    EXPECT_LE(lowest_fail - r.speed_mm_s, o.tolerance_mm_s + 1e-9) << "adjust " << adjust;
+    EXPECT_GT(lowest_fail, r.speed_mm_s);
+    EXPECT_TRUE(r.best.tracking.summary.passed);
+    EXPECT_NEAR(r.best.tracking.summary.mean_speed_mm_s, r.speed_mm_s, 0.03 * r.speed_mm_s);
+    for (std::size_t i = 1; i < r.best.program.primitives.size(); ++i)
+      EXPECT_DOUBLE_EQ(r.best.program.primitives[i].speed.v_tcp_mm_s, r.speed_mm_s) << i;
+    EXPECT_EQ(r.best.program.primitives[0].speed, p.primitives[0].speed);
+    found.push_back(r.speed_mm_s);
+  }
+  EXPECT_GT(found[1], 1.5 * found[0]);
+  // Nothing passes a spec no program meets.
+  TrackingSpec tight;
+  tight.max_position_error_mm = 1e-4;
+  const TrackingEvaluator strict(curve1().positions_mm, curve1().normals, tight);
+  const WaypointAdjuster adj2(ctl, strict);
+  o.adjust = false;
+  const SpeedSearchResult none = fastest_passing_speed(adj2, p, o);
+  EXPECT_FALSE(none.found);
+  EXPECT_EQ(none.speed_mm_s, 0.0);
+  EXPECT_EQ(none.trials.size(), 1u);
+  // Bad options.
+  o.min_mm_s = 0.0;
+  EXPECT_CONTAINS(message_of([&] { fastest_passing_speed(adj, p, o); }), "min_mm_s");
+  o.min_mm_s = 100.0;
+  o.max_mm_s = 100.0;
+  EXPECT_CONTAINS(message_of([&] { fastest_passing_speed(adj, p, o); }), "max_mm_s");
+  o.max_mm_s = 200.0;
+  o.tolerance_mm_s = NAN;
+  EXPECT_CONTAINS(message_of([&] { fastest_passing_speed(adj, p, o); }), "tolerance_mm_s");
+  Program one = p;
+  one.primitives.resize(1);
+  EXPECT_CONTAINS(message_of([&] { with_tcp_speed(one, 100.0); }), "needs a move after the approach");
+}

@@ -1,0 +1,105 @@
+"""Waypoint adjustment and the speed search from Python: the loop lowers the executed error on curve 1,
+the speed search brackets the fastest passing speed (adjusted above unadjusted), the main job chains
+every stage, and bad options raise ValueError naming the field."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import curvetrack as ct
+from curvetrack import adjustment as A
+from curvetrack import pipeline
+
+
+@pytest.fixture(scope="module")
+def curve1_baseline(abb):
+    curve = ct.builtin_curve("curve1", points=5000)
+    placement = ct.baseline_placement(abb, curve, "paint_gun")
+    _, program = pipeline.make_program(abb, placement, "paint_gun", segment_length_mm=10.0)
+    return placement, program
+
+
+def adjuster_for(abb, placement):
+    return A.WaypointAdjuster(ct._core.Controller(abb, "paint_gun"),
+                              ct.TrackingEvaluator(placement.positions, placement.normals))
+
+
+def test_adjustment_lowers_the_executed_error(abb, curve1_baseline):
+    placement, program = curve1_baseline
+    adj = adjuster_for(abb, placement)
+    prog = A.with_tcp_speed(program, 200.0)
+    options = A.AdjustmentOptions()
+    options.max_iterations = 8
+    result = adj.run(prog, options)
+    rows = A.history_rows(result)
+    assert rows[0]["stage"] == "start" and rows[1]["stage"] == "error direction"
+    assert result.tracking.summary.max_position_error_mm < 0.75 * rows[0]["max_position_error_mm"]
+    assert result.tracking.summary.max_position_error_mm == min(r["max_position_error_mm"] for r in rows)
+    # The best program re-executes to the reported error; moves keep their type, speed and zone.
+    exe, rep = adj.measure(result.program)
+    assert rep.summary.max_position_error_mm == pytest.approx(result.tracking.summary.max_position_error_mm, abs=1e-12)
+    for a, b in zip(result.program.primitives, prog.primitives):
+        assert (a.type, a.speed.v_tcp_mm_s, a.zone.name) == (b.type, b.speed.v_tcp_mm_s, b.zone.name)
+    text = A.format_history(result)
+    assert "error direction" in text and text.count("\n") == len(rows)
+    # One step by hand: every breakpoint moves, the distance is a fraction of the error seen.
+    exe, rep = adj.measure(prog)
+    ik = ct.InverseKinematics(abb, "paint_gun")
+    ev = ct.TrackingEvaluator(placement.positions, placement.normals)
+    stepped, updates = A.compensate_errors(prog, ik, rep, ev)
+    targets = [u for u in updates if not u.via]
+    assert [u.primitive for u in targets] == list(A.breakpoint_primitives(prog, ev))
+    for u in targets:
+        moved = np.asarray(stepped.primitives[u.primitive].target.pose)[:3, 3] - \
+            np.asarray(prog.primitives[u.primitive].target.pose)[:3, 3]
+        assert np.linalg.norm(moved) == pytest.approx(np.linalg.norm(u.delta_position_mm), abs=1e-9)
+        assert np.linalg.norm(u.delta_position_mm) <= 2.0 * 0.8 * u.position_error_mm + 1e-9
+
+
+def test_speed_search_brackets_the_fastest_passing_speed(abb, curve1_baseline):
+    placement, program = curve1_baseline
+    plain = pipeline.fastest_speed(abb, placement, program, adjust=False, max_speed_mm_s=400.0, tolerance_mm_s=20.0)
+    adjusted = pipeline.fastest_speed(abb, placement, program, adjust=True, max_speed_mm_s=400.0, tolerance_mm_s=20.0)
+    for r in (plain, adjusted):
+        assert r.found
+        passed = [t.speed_mm_s for t in r.trials if t.passed]
+        failed = [t.speed_mm_s for t in r.trials if not t.passed]
+        assert max(passed) == r.speed_mm_s
+        assert not failed or 0 < min(failed) - r.speed_mm_s <= 20.0
+        assert r.best.tracking.summary.passed
+        assert r.best.program.primitives[1].speed.v_tcp_mm_s == pytest.approx(r.speed_mm_s)
+    assert adjusted.speed_mm_s > 1.5 * plain.speed_mm_s
+    assert "passed" in A.format_trials(adjusted)
+
+
+def test_main_job_chains_every_stage(abb):
+    job = pipeline.run_job(abb, ct.builtin_curve("curve1", points=3000), generations=3, segment_length_mm=10.0,
+                           tolerance_mm_s=25.0)
+    assert job.speed.found and job.baseline_speed.found
+    assert job.program is job.speed.best.program or job.program == job.speed.best.program
+    text = job.summary()
+    assert "baseline (baseline placement" in text and "curvetrack (optimized placement" in text
+    assert job.speed.best.tracking.summary.passed
+
+
+def test_bad_options_are_named(abb, curve1_baseline):
+    placement, program = curve1_baseline
+    adj = adjuster_for(abb, placement)
+    o = A.AdjustmentOptions()
+    o.compensation.position_gain = 0.0
+    with pytest.raises(ValueError, match="position_gain"):
+        adj.run(program, o)
+    o = A.AdjustmentOptions()
+    o.gradient.damping = -1.0
+    with pytest.raises(ValueError, match="damping"):
+        adj.run(program, o)
+    s = A.SpeedSearchOptions()
+    s.tolerance_mm_s = 0.0
+    with pytest.raises(ValueError, match="tolerance_mm_s"):
+        A.fastest_passing_speed(adj, program, s)
+    with pytest.raises(ValueError, match="primitives"):
+        pipeline.make_program(abb, placement, primitives="spline")
+    with pytest.raises(ValueError, match="segment_length_mm"):
+        pipeline.make_program(abb, placement, segment_length_mm=math.nan)
