@@ -26,10 +26,11 @@ void check_finite(const V& v, const std::string& where, const char* field) {
       throw InvalidInputError(where + ": " + field + "[" + std::to_string(k) + "] is NaN or inf");
 }
 
+// The field names are put together only for a message: validate() runs on every emulation.
 void check_pose(const TcpPose& pose, const std::string& where, const std::string& field) {
-  check_finite(pose.position_mm, where, (field + ".position_mm").c_str());
+  if (!pose.position_mm.allFinite()) check_finite(pose.position_mm, where, (field + ".position_mm").c_str());
   const Eigen::Vector4d q = pose.wxyz();
-  check_finite(q, where, (field + ".orientation_wxyz").c_str());
+  if (!q.allFinite()) check_finite(q, where, (field + ".orientation_wxyz").c_str());
   const double n = q.norm();
   if (n == 0.0) throw InvalidInputError(where + ": " + field + ".orientation_wxyz is the zero quaternion");
   if (std::abs(n - 1.0) > kQuaternionUnitTol)
@@ -39,7 +40,7 @@ void check_pose(const TcpPose& pose, const std::string& where, const std::string
 
 void check_target(const Target& t, const std::string& where, const std::string& field) {
   if (t.pose) check_pose(*t.pose, where, field);
-  if (t.joints_rad) check_finite(*t.joints_rad, where, (field + ".joints_rad").c_str());
+  if (t.joints_rad && !t.joints_rad->allFinite()) check_finite(*t.joints_rad, where, (field + ".joints_rad").c_str());
   if (t.confdata && (t.confdata->cfx < 0 || t.confdata->cfx > 7))
     throw InvalidInputError(where + ": " + field + ".confdata cfx = " + std::to_string(t.confdata->cfx) +
                             " is out of range 0..7");
@@ -195,8 +196,9 @@ void Program::validate() const {
         if (!p.via->pose) throw InvalidInputError(w + ": the MoveC via needs a pose (position_mm, orientation_wxyz)");
         break;
     }
-    p.speed.check(w + ": speed");
-    p.zone.check(w + ": zone");
+    // Programs repeat one speed and zone over many moves: check each distinct one once.
+    if (i == 0 || !(p.speed == primitives[i - 1].speed)) p.speed.check(w + ": speed");
+    if (i == 0 || !(p.zone == primitives[i - 1].zone)) p.zone.check(w + ": zone");
     if (p.speed.vendor != p.zone.vendor)
       throw InvalidInputError(w + ": speed '" + p.speed.to_string() + "' is " + to_string(p.speed.vendor) +
                               " but zone '" + p.zone.to_string() + "' is " + to_string(p.zone.vendor));

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <sstream>
 
-#include <Eigen/SVD>
+#include <Eigen/Eigenvalues>
 
 #include "curvetrack/error.hpp"
 
@@ -227,7 +227,7 @@ Path::Path(const PoeKinematics& kin, const ControllerProfile& profile, const Vec
       const Vector6d q_before = q;
       if (walk_rate_valid && (walk_rate * (p.length / steps)).cwiseAbs().maxCoeff() < 0.05)
         q += walk_rate * (p.length / steps);
-      const double err = kin.solve_near(make_pose(p.position(sg), p.orientation(sg)), q, 12);
+      const double err = kin.solve_near(make_pose(p.position(sg), p.orientation(sg)), q, 12, kNodeFinalStepRad);
       walk_rate = (q - q_before) / (p.length / steps);
       walk_rate_valid = true;
       if (!(err < 1e-3) || !q.allFinite())
@@ -240,7 +240,10 @@ Path::Path(const PoeKinematics& kin, const ControllerProfile& profile, const Vec
         Jacobian6d J;
         kin.fk_jacobian(q, T, J);
         J.topRows<3>() /= 1000.0;
-        const double sv = Eigen::JacobiSVD<Jacobian6d>(J).singularValues()[5];
+        // Smallest singular value from the eigenvalues of J^T J: a fraction of an SVD's cost, and exact
+        // enough at the 1e-2 warning level (lambda_min / lambda_max ~ 1e-5, far above rounding).
+        const Eigen::SelfAdjointEigenSolver<Jacobian6d> eig(J.transpose() * J, Eigen::EigenvaluesOnly);
+        const double sv = std::sqrt(std::max(0.0, eig.eigenvalues()[0]));
         worst_sv = std::min(worst_sv, sv);
       }
     }

@@ -11,7 +11,7 @@ namespace curvetrack::controller {
 
 namespace {
 constexpr double kNodeSpacingMm = 4.0;
-constexpr double kMinBlendNodes = 5;
+constexpr double kMinBlendNodes = 4;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kMinSpeedMmS = 1e-2;  // below this the path is treated as blocked (singular)
 // Ramps by speed change: small changes (ripples along a limit curve, shallow dips) are planned as a
