@@ -5,7 +5,10 @@
    fit (0.02 mm), the greedy MoveL-only fit (0.02 mm), 100 and 200 equally spaced MoveL; for each the
    executed max / mean position error before and after adjustment, the speed uniformity, whether the
    spec holds (0.5 mm, 3 deg, speed cv 5 %), iterations, emulator runs and wall time.
-2. The main job (curvetrack.pipeline.run_job) per curve and robot: the industry-practice baseline
+2. Low speed (issue 6's check): greedy programs of curve 1 (0.02 / 0.1 mm) at v50 / z1, extended 20 mm,
+   baseline and optimized placement: the fit's max error, the executed one (servo model) and the
+   executed one after waypoint adjustment.
+3. The main job (curvetrack.pipeline.run_job) per curve and robot: the industry-practice baseline
    (baseline placement, equally spaced MoveL of 5 mm, speed bisection, no adjustment) against ours
    (optimized placement, the same program form, adjusted at every trial speed): the fastest programmed
    speed meeting the spec and the ratio (the published method reports about 3x on curve 1).
@@ -51,6 +54,22 @@ def program_forms(robot, generations: int) -> None:
                   flush=True)
 
 
+def low_speed(robot, generations: int) -> None:
+    curve = ct.builtin_curve("curve1")
+    print("2. greedy programs of curve 1 at v50 / z1: max position error, fit -> executed -> adjusted (mm)")
+    for label, pl in [("baseline", ct.baseline_placement(robot, curve, "paint_gun")),
+                      ("optimized", ct.optimize_placement(robot, curve, "paint_gun", seed=1, maxiter=generations, threads=2))]:
+        F = fitting.PathFitter(robot, "paint_gun", pl.positions, pl.normals, pl.joints)
+        adj = A.WaypointAdjuster(_core.Controller(robot, "paint_gun"), ct.TrackingEvaluator(pl.positions, pl.normals))
+        for thr in (0.02, 0.1):
+            fit = fitting.fit_greedy(F, fitting.FitThresholds(thr), speed=ct.abb_speed("v50"), zone=ct.abb_zone("z1"),
+                                     tool_name="paint_gun")
+            r = adj.run(fitting.extend_program(fit.program, robot, "paint_gun", 20.0, 20.0), A.AdjustmentOptions())
+            print(f"   {label:<9} threshold {thr:4.2f}: {fit.report.max_position_error_mm:.4f} -> "
+                  f"{r.history[0].max_position_error_mm:.4f} -> {r.tracking.summary.max_position_error_mm:.4f} "
+                  f"({len(r.history) - 1} iterations)", flush=True)
+
+
 def main_job(robot_name: str, curve_name: str, generations: int) -> None:
     robot = ct.load_robot(robot_name)
     t0 = time.perf_counter()
@@ -70,7 +89,8 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="part 2 on curve 1 / IRB 6640 only")
     args = ap.parse_args()
     program_forms(ct.load_robot("abb_irb6640_180_255"), args.generations)
-    print("2. main job: fastest programmed speed meeting the spec (0.5 mm, 3 deg, speed cv 5 %)")
+    low_speed(ct.load_robot("abb_irb6640_180_255"), args.generations)
+    print("3. main job: fastest programmed speed meeting the spec (0.5 mm, 3 deg, speed cv 5 %)")
     cases = [("curve1", "abb_irb6640_180_255")]
     if not args.quick:
         cases += [("curve1", "fanuc_m710ic_70"), ("blade", "abb_irb6640_180_255"), ("blade", "fanuc_m710ic_70")]
