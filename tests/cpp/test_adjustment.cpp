@@ -243,3 +243,27 @@ TEST(SpeedSearch, BisectionBracketsTheFastestPassingSpeed) {
   one.primitives.resize(1);
   EXPECT_CONTAINS(message_of([&] { with_tcp_speed(one, 100.0); }), "needs a move after the approach");
 }
+
+// Issue 6's low-speed check, after adjustment: greedy programs of curve 1 (50,000 points) at v50 / z1
+// execute, with the servo model, 0.07-0.09 mm off the curve (deflection under the path's own joint
+// accelerations, whatever the fit); adjusted, they are within 0.05 mm of the fit's predicted error.
+TEST(WaypointAdjustment, AdjustedGreedyProgramsShowThePredictedErrorAtLowSpeed) {
+  const fitting::ResolvedPath path = curvetrack::testing::curve1_baseline_like(abb(), gun(), 50000);
+  const fitting::PathFitter F(abb(), gun(), path);
+  const controller::Controller ctl(abb(), gun(), controller::ControllerProfile::for_robot(abb()));
+  const TrackingEvaluator ev(path.positions_mm, path.normals);
+  const WaypointAdjuster adj(ctl, ev);
+  for (double thr : {0.02, 0.1}) {
+    fitting::GreedyOptions o;
+    o.thresholds.max_position_error_mm = thr;
+    o.program.speed = abb_speed("v50");
+    o.program.zone = abb_zone("z1");
+    const fitting::FitResult fit = fitting::fit_greedy(F, o);
+    const Program p = fitting::extend_program(fit.program, abb(), gun(), fitting::ExtensionOptions{20.0, 20.0});
+    const AdjustmentResult r = adj.run(p, AdjustmentOptions());
+    const double executed = r.history.front().max_position_error_mm, adjusted = r.tracking.summary.max_position_error_mm;
+    EXPECT_GT(executed - fit.report.max_position_error_mm, 0.03) << "threshold " << thr;  // the servo's floor
+    EXPECT_NEAR(adjusted, fit.report.max_position_error_mm, 0.05) << "threshold " << thr << ", executed " << executed;
+    EXPECT_NEAR(r.tracking.summary.mean_speed_mm_s, 50.0, 2.5);
+  }
+}
