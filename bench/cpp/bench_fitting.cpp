@@ -23,6 +23,8 @@
 #include "curvetrack/redundancy/placement.hpp"
 #include "curvetrack/redundancy/tool_roll.hpp"
 
+#include "test_paths.hpp"
+
 using namespace curvetrack;
 using namespace curvetrack::fitting;
 
@@ -34,20 +36,7 @@ double cpu_s() {
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
-IkBranch branch(int b) { return IkBranch{(b & 4) == 0, (b & 2) == 0, (b & 1) != 0}; }
-
-bool resolve(const RobotModel& robot, const Pose& tcp, const Curve& placed, ResolvedPath& out, int& used_branch) {
-  const redundancy::ToolRollSolver solver(robot, tcp);
-  for (int b = 0; b < 8; ++b) {
-    const auto res = solver.resolve(placed.positions(), placed.normals(), 0.0, branch(b));
-    if (res.success) {
-      out = ResolvedPath{placed.positions(), placed.normals(), res.joints};
-      used_branch = b;
-      return true;
-    }
-  }
-  return false;
-}
+IkBranch branch(int b) { return curvetrack::testing::branch_of_index(b); }
 
 void compare(const char* name, const PathFitter& F) {
   std::printf("\n== %s: %ld points, %.1f mm\n", name, static_cast<long>(F.size()), F.arc_length_mm()[F.size() - 1]);
@@ -113,23 +102,13 @@ int main(int argc, char** argv) {
   const Pose tcp = robot.tool("paint_gun").flange_T_tcp;
   const Curve c1 = builtin_curve("curve1", {{"points", 50000}});
 
-  Kinematics k(robot, tcp);
-  const Eigen::Vector3d h = k.fk(Vector6d::Zero()).translation();
-  Pose T = Pose::Identity();
-  Eigen::Matrix3d R;
-  R.col(0) = Eigen::Vector3d::UnitY();
-  R.col(2) = -Eigen::Vector3d::UnitX();
-  R.col(1) = R.col(2).cross(R.col(0));
-  T.linear() = R;
-  const Eigen::Vector3d mean = c1.positions().colwise().mean().transpose();
-  ResolvedPath base_path;
+  Pose T;
   int br = -1;
-  for (double dx : {0.0, 50.0, -50.0, 100.0, -100.0, 150.0, 200.0}) {
-    T.translation() = Eigen::Vector3d(2.0 / 3.0 * h.x() + dx, h.y(), h.z() / 2.0) - R * mean;
-    if (resolve(robot, tcp, c1.transformed(T), base_path, br)) break;
-  }
-  if (br < 0) {
-    std::printf("curve1 cannot be resolved near the baseline pose\n");
+  ResolvedPath base_path;
+  try {
+    base_path = curvetrack::testing::curve1_baseline_like(robot, tcp, 50000, &T, &br);
+  } catch (const std::exception& e) {
+    std::printf("%s\n", e.what());
     return 1;
   }
   compare("curve1, baseline-like placement", PathFitter(robot, tcp, base_path));

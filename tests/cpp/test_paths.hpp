@@ -1,4 +1,4 @@
-// Resolved paths shared by the C++ tests (fitting, waypoint adjustment).
+// Resolved paths shared by the C++ tests (fitting, waypoint adjustment) and benches (bench_fitting).
 #pragma once
 
 #include <stdexcept>
@@ -13,8 +13,12 @@ namespace curvetrack::testing {
 // Curve 1 placed baseline-like for `robot` with TCP `tcp` (curve x along base y, its normal -z along
 // base +x, centroid near (2/3 x0, y0, z0/2) of the home TCP, moved along base x in 50 mm steps until the
 // path is trackable: the exact baseline centre puts the IRB 6640's J3 just beyond its limit at the first
-// point) and resolved by the tool-roll solver on the first IK branch that tracks it.
-inline fitting::ResolvedPath curve1_baseline_like(const RobotModel& robot, const Pose& tcp, int points) {
+// point) and resolved by the tool-roll solver on the first IK branch that tracks it (roll 0).  The
+// placement and the branch used come back through `part_pose` and `branch` when given.
+inline IkBranch branch_of_index(int b) { return IkBranch{(b & 4) == 0, (b & 2) == 0, (b & 1) != 0}; }
+
+inline fitting::ResolvedPath curve1_baseline_like(const RobotModel& robot, const Pose& tcp, int points,
+                                                  Pose* part_pose = nullptr, int* branch = nullptr) {
   const Curve c = builtin_curve("curve1", {{"points", static_cast<double>(points)}});
   Kinematics k(robot, tcp);
   const Eigen::Vector3d h = k.fk(Vector6d::Zero()).translation();
@@ -30,9 +34,11 @@ inline fitting::ResolvedPath curve1_baseline_like(const RobotModel& robot, const
     T.translation() = centre - R * c.positions().colwise().mean().transpose();
     const Curve placed = c.transformed(T);
     for (int b = 0; b < 8; ++b) {
-      const redundancy::ToolRollResult res =
-          solver.resolve(placed.positions(), placed.normals(), 0.0, IkBranch{(b & 4) == 0, (b & 2) == 0, (b & 1) != 0});
-      if (res.success) return fitting::ResolvedPath{placed.positions(), placed.normals(), res.joints};
+      const redundancy::ToolRollResult res = solver.resolve(placed.positions(), placed.normals(), 0.0, branch_of_index(b));
+      if (!res.success) continue;
+      if (part_pose) *part_pose = T;
+      if (branch) *branch = b;
+      return fitting::ResolvedPath{placed.positions(), placed.normals(), res.joints};
     }
   }
   throw std::runtime_error("curve1 cannot be resolved near the baseline placement");
