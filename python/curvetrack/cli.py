@@ -50,24 +50,58 @@ def _cmd_run(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     builtin = args.curve in _builtin_names()
     curve = builtin_curve(args.curve) if builtin else read_curve(args.curve)
-    try:
-        lengths = [float(x) for x in args.segment_lengths.split(",")] if args.segment_lengths else None
-    except ValueError:
-        raise ValueError(f"--segment-lengths: expected mm values separated by commas, not {args.segment_lengths!r}") from None
+    lengths = _numbers(args.segment_lengths, "--segment-lengths", "mm values separated by commas") \
+        if args.segment_lengths else None
     stem = args.name or (args.curve if builtin else Path(args.curve).stem)
     print(f"{args.curve} on {robot.name}: placement, joint path, motion program, waypoint adjustment and speed")
     progress = None if args.quiet else _ProgressBar(args.generations)
     options = {} if lengths is None else {"segment_length_mm": lengths}
+    spec = _spec(args)
+    part_pose = None
+    if args.part_pose:
+        from .placement import part_pose_from_xyzwpr
+
+        part_pose = part_pose_from_xyzwpr(_numbers(args.part_pose, "--part-pose", "x,y,z (mm),w,p,r (deg)", count=6))
+        print(f"  part pose given (x,y,z,w,p,r = {args.part_pose}): searching the tool roll and IK branch only")
+    print(f"  spec: max position error {spec.max_position_error_mm:g} mm, max normal error "
+          f"{np.degrees(spec.max_normal_error_rad):g} deg, speed cv {100 * spec.max_speed_cv:g} %")
     try:
         job = run_job(robot, curve, args.tool, seed=args.seed, generations=args.generations, threads=args.threads,
-                      primitives=args.primitives, zone=args.zone, extension_mm=args.extension, callback=progress,
-                      **options)
+                      primitives=args.primitives, zone=args.zone, extension_mm=args.extension, spec=spec,
+                      part_pose=part_pose, callback=progress, **options)
     finally:
         if progress is not None:
             progress.close()
     print(job.summary())
     _print_written(write_job_outputs(job, robot, args.out, stem, curve=args.curve, tool=args.tool))
     return 0 if job.speed.found else 1
+
+
+def _numbers(text: str, flag: str, expected: str, count: int | None = None) -> list[float]:
+    """Comma-separated numbers of a command-line option; ValueError naming the option otherwise."""
+    try:
+        values = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise ValueError(f"{flag}: expected {expected}, not {text!r}") from None
+    if count is not None and len(values) != count:
+        raise ValueError(f"{flag}: expected {count} values {expected}, got {len(values)}")
+    return values
+
+
+def _spec(args: argparse.Namespace):
+    """The tracking spec of `run`'s options (the product spec where one is not given)."""
+    from .metrics import TrackingSpec
+
+    default = TrackingSpec()
+    values = {"--max-error-mm": args.max_error_mm, "--max-normal-error-deg": args.max_normal_error_deg,
+              "--max-speed-cv-percent": args.max_speed_cv_percent}
+    for flag, value in values.items():
+        if value is not None and not (np.isfinite(value) and value > 0):
+            raise ValueError(f"{flag} must be a positive number, not {value}")
+    return TrackingSpec(
+        max_position_error_mm=args.max_error_mm or default.max_position_error_mm,
+        max_normal_error_rad=np.radians(args.max_normal_error_deg) if args.max_normal_error_deg else default.max_normal_error_rad,
+        max_speed_cv=args.max_speed_cv_percent / 100.0 if args.max_speed_cv_percent else default.max_speed_cv)
 
 
 class _ProgressBar:
@@ -126,12 +160,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
     program = load_program(args.program)
     robot = load_robot(program.robot)
-    cog = None
-    if args.tool_cog_mm:
-        try:
-            cog = [float(x) for x in args.tool_cog_mm.split(",")]
-        except ValueError:
-            raise ValueError(f"--tool-cog-mm: expected x,y,z in mm, not {args.tool_cog_mm!r}") from None
+    cog = _numbers(args.tool_cog_mm, "--tool-cog-mm", "x,y,z in mm") if args.tool_cog_mm else None
     path = export_program(program, robot, args.output, fmt=args.format, name=args.name,
                           tool_load_kg=args.tool_load_kg, tool_cog_mm=cog)
     print(f"{len(program)} primitives for {robot.name} written to {path}")
@@ -177,6 +206,12 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument("--extension", type=float, default=100.0, help="run-in / run-out length, mm (default 100)")
     run.add_argument("--out", default="out", help="folder for the programs and the report (default: out)")
     run.add_argument("--name", help="file name stem (default: the curve's name)")
+    run.add_argument("--part-pose", help="keep the part where the cell has it: x,y,z (mm),w,p,r (deg) of the curve "
+                     "frame in the robot base, R = Rz(r) Ry(p) Rx(w); only the tool roll and IK branch are searched")
+    run.add_argument("--max-error-mm", type=float, help="spec: max TCP position error, mm (default 0.5)")
+    run.add_argument("--max-normal-error-deg", type=float, help="spec: max tool-z (normal) error, deg (default 3)")
+    run.add_argument("--max-speed-cv-percent", type=float,
+                     help="spec: max TCP speed standard deviation, %% of the mean (default 5)")
     run.set_defaults(func=_cmd_run)
     place = sub.add_parser("place", help="placement search: part pose, tool roll and IK branch")
     _add_curve_job_arguments(place)

@@ -27,8 +27,8 @@ from typing import Callable, Optional, Sequence
 from . import adjustment, fitting
 from ._core import Controller, Program, UnreachableError, abb_zone, fanuc_zone
 from .baseline import baseline_placement
-from .metrics import TrackingEvaluator
-from .placement import PlacementResult, optimize_placement
+from .metrics import TrackingEvaluator, TrackingSpec
+from .placement import PlacementResult, fixed_pose_placement, optimize_placement
 
 
 @dataclass
@@ -36,7 +36,7 @@ class Plan:
     """A curve planned for a robot: where it sits, how the arm follows it, and the motion program."""
 
     baseline: PlacementResult    #: industry-practice placement, for comparison
-    placement: PlacementResult   #: optimized part pose, tool roll, IK branch and joint path
+    placement: PlacementResult   #: optimized (or given) part pose, tool roll, IK branch and joint path
     fit: fitting.FitResult       #: the primitives (program + fit report), before extension
     program: Program             #: the program to run: fitted primitives extended at both ends
 
@@ -109,14 +109,18 @@ def extend_within_reach(program: Program, robot, tool: str, extension_mm: float)
 def plan_curve(robot, curve, tool: str = "paint_gun", *, seed: int = 1, generations: int = 150,
                threads: int = 2, primitives: str = "movel", segment_length_mm: float = 5.0,
                fit_tolerance_mm: float = 0.02, fit_normal_tolerance_deg: float = 3.0, zone: Optional[str] = None,
-               extension_mm: float = 100.0,
+               extension_mm: float = 100.0, part_pose=None,
                callback: Optional[Callable[[int, float], Optional[bool]]] = None) -> Plan:
     """Place `curve` (a curvetrack.Curve, curve frame) for `robot`, resolve the joint path and make the
-    motion program (see :func:`make_program`)."""
+    motion program (see :func:`make_program`).  With `part_pose` (4x4, curve frame -> base, mm) the part
+    stays where it is and only the tool roll and IK branch are searched (:func:`fixed_pose_placement`)."""
     baseline = baseline_placement(robot, curve, tool)
     # The run-outs the program gets are searched with the curve, so that the placement leaves room for them.
-    placement = optimize_placement(robot, curve, tool, seed=seed, maxiter=generations, threads=threads,
-                                   runout_mm=extension_mm, callback=callback)
+    if part_pose is not None:
+        placement = fixed_pose_placement(robot, curve, part_pose, tool, threads=threads, runout_mm=extension_mm)
+    else:
+        placement = optimize_placement(robot, curve, tool, seed=seed, maxiter=generations, threads=threads,
+                                       runout_mm=extension_mm, callback=callback)
     fit, program = make_program(robot, placement, tool, primitives=primitives, segment_length_mm=segment_length_mm,
                                 fit_tolerance_mm=fit_tolerance_mm, fit_normal_tolerance_deg=fit_normal_tolerance_deg,
                                 zone=zone, extension_mm=extension_mm)
@@ -125,16 +129,19 @@ def plan_curve(robot, curve, tool: str = "paint_gun", *, seed: int = 1, generati
 
 def fastest_speed(robot, placement: PlacementResult, program: Program, tool: str = "paint_gun", *,
                   adjust: bool = True, max_speed_mm_s: Optional[float] = None, tolerance_mm_s: float = 5.0,
-                  options: Optional[adjustment.SpeedSearchOptions] = None) -> adjustment.SpeedSearchResult:
+                  options: Optional[adjustment.SpeedSearchOptions] = None,
+                  spec: Optional[TrackingSpec] = None) -> adjustment.SpeedSearchResult:
     """Highest programmed speed (mm/s) at which `program` (for `placement`'s curve) meets the tracking spec
     on the controller emulator, with waypoint adjustment at every trial speed (``adjust``) or without (the
     industry-practice speed bisection).  The bracket tops out at 1.5x the placement's minimum path-speed
-    limit unless `max_speed_mm_s` is given."""
+    limit unless `max_speed_mm_s` is given.  `spec`: the pass/fail thresholds (default: the product spec,
+    0.5 mm, 3 deg, speed cv 5 %); the adjustment aims at its position threshold."""
     o = options or adjustment.SpeedSearchOptions()
     o.adjust = adjust
     o.tolerance_mm_s = tolerance_mm_s
     o.max_mm_s = max_speed_mm_s or max(2.0 * o.min_mm_s, 1.5 * placement.min_speed_limit_mm_s)
-    adjuster = adjustment.WaypointAdjuster(Controller(robot, tool), TrackingEvaluator(placement.positions, placement.normals))
+    evaluator = TrackingEvaluator(placement.positions, placement.normals, spec or TrackingSpec())
+    adjuster = adjustment.WaypointAdjuster(Controller(robot, tool), evaluator)
     return adjustment.fastest_passing_speed(adjuster, program, o)
 
 
@@ -200,7 +207,8 @@ class JobResult:
             sm = s.best.tracking.summary
             gain = f", {s.speed_mm_s / b.speed_mm_s:.2f}x the baseline" if b.found and b.speed_mm_s > 0 else ""
             form = f", {self.form.label}" if self.form is not None else ""
-            lines.append(f"  curvetrack (optimized placement{form}, adjusted waypoints): {s.speed_mm_s:.1f} mm/s{gain}")
+            where = "given part pose" if self.plan.placement.method == "fixed" else "optimized placement"
+            lines.append(f"  curvetrack ({where}{form}, adjusted waypoints): {s.speed_mm_s:.1f} mm/s{gain}")
             lines.append(f"    at that speed: max error {sm.max_position_error_mm:.3f} mm, normal "
                          f"{math.degrees(sm.max_normal_error_rad):.2f} deg, mean speed {sm.mean_speed_mm_s:.1f} mm/s, "
                          f"speed cv {100 * sm.speed_cv:.2f} %, after {len(s.best.history) - 1} adjustment iterations")
@@ -244,7 +252,7 @@ def _job_forms(primitives: str, segment_length_mm) -> list[tuple[str, Optional[f
 def run_job(robot, curve, tool: str = "paint_gun", *, seed: int = 1, generations: int = 150, threads: int = 2,
             primitives: str = "auto", segment_length_mm: float | Sequence[float] = JOB_SEGMENT_LENGTHS_MM,
             fit_tolerance_mm: float = 0.02, zone: Optional[str] = None, extension_mm: float = 100.0,
-            tolerance_mm_s: float = 5.0,
+            tolerance_mm_s: float = 5.0, spec: Optional[TrackingSpec] = None, part_pose=None,
             callback: Optional[Callable[[int, float], Optional[bool]]] = None) -> JobResult:
     """The whole job on `curve`: plan, then the fastest speed meeting the spec for the optimized placement
     (adjusted) and for the baseline placement (not adjusted), with the same program forms.
@@ -254,12 +262,16 @@ def run_job(robot, curve, tool: str = "paint_gun", *, seed: int = 1, generations
     reaches 527 mm/s, the 5 mm MoveL 489); ``"movel"`` the MoveL lengths only; ``"greedy"`` /
     ``"greedy_movel"`` that one fit.  Both sides get every form (the industry practice picks its MoveL
     too, and the published baselines include greedy MoveL), and each side keeps its fastest (ties: the
-    first)."""
+    first).  `spec` sets the pass/fail thresholds of both sides (default: 0.5 mm, 3 deg, speed cv 5 %).
+    `part_pose` (4x4, curve frame -> base, mm) keeps the part where the cell has it: then only the tool
+    roll and the IK branch are chosen for our side (see :func:`plan_curve`)."""
+    spec = spec or TrackingSpec()
     forms_to_try = _job_forms(primitives, segment_length_mm)
     first_kind, first_length = forms_to_try[0]
     plan = plan_curve(robot, curve, tool, seed=seed, generations=generations, threads=threads, primitives=first_kind,
                       segment_length_mm=first_length or 5.0, fit_tolerance_mm=fit_tolerance_mm, zone=zone,
-                      extension_mm=extension_mm, callback=callback)
+                      extension_mm=extension_mm, part_pose=part_pose, callback=callback)
+
     def try_form(kind: str, seg: Optional[float], runout: Optional[float], reuse_plan: bool = False) -> ProgramForm:
         make = dict(primitives=kind, segment_length_mm=seg or 5.0, fit_tolerance_mm=fit_tolerance_mm, zone=zone,
                     extension_mm=runout or extension_mm)
@@ -267,10 +279,11 @@ def run_job(robot, curve, tool: str = "paint_gun", *, seed: int = 1, generations
         _, baseline_program = make_program(robot, plan.baseline, tool, **make)
         return ProgramForm(
             primitives=kind, segment_length_mm=seg, fit=fit, program=program,
-            speed=fastest_speed(robot, plan.placement, program, tool, adjust=True, tolerance_mm_s=tolerance_mm_s),
+            speed=fastest_speed(robot, plan.placement, program, tool, adjust=True, tolerance_mm_s=tolerance_mm_s,
+                                spec=spec),
             baseline_program=baseline_program,
             baseline_speed=fastest_speed(robot, plan.baseline, baseline_program, tool, adjust=False,
-                                         tolerance_mm_s=tolerance_mm_s),
+                                         tolerance_mm_s=tolerance_mm_s, spec=spec),
             fit_tolerance_mm=fit_tolerance_mm, runout_mm=runout)
 
     forms = [try_form(kind, seg, None, reuse_plan=k == 0) for k, (kind, seg) in enumerate(forms_to_try)]

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from typing import Callable, Optional, Sequence
 
 import numpy as np
-from scipy.optimize import differential_evolution
+from scipy.optimize import differential_evolution, minimize_scalar
 
 from . import _core
 from ._core import redundancy as _r
@@ -41,7 +41,7 @@ tool_pose_at = _r.tool_pose_at
 class PlacementResult:
     """A resolved placement, ready for the next stage (primitive fitting)."""
 
-    method: str                      #: "optimized" or "baseline"
+    method: str                      #: "optimized", "baseline" or "fixed" (a given part pose)
     part_pose: np.ndarray            #: 4x4, curve frame -> robot base (mm)
     roll: float                      #: initial tool roll theta (rad) at the first point
     branch: _core.IkBranch           #: IK branch of the initial joints
@@ -158,6 +158,23 @@ def make_problem(robot, tool, P, N, search_points: int, limit_margin_rad: float,
     return _r.PlacementProblem(robot, tool, P[idx], N[idx], opts), idx
 
 
+def search_problem(robot, tool, curve, runout_mm: float, search_points: int, limit_margin_rad: float,
+                   wrist_margin_rad: float, tool_roll: Optional[ToolRollOptions], branches: Optional[Sequence[int]],
+                   caller: str):
+    """The searched problem of a placement search: the curve (with its run-outs when `runout_mm` > 0)
+    downsampled to `search_points`, and the IK branches to try.  Returns (problem, positions, normals,
+    index of the curve's first point, the curve's point count, branch list)."""
+    P, N = curve_arrays(curve)
+    count, first = len(P), 0
+    if runout_mm:
+        P, N, first = curve_with_runouts(P, N, runout_mm)
+    problem, _ = make_problem(robot, tool, P, N, search_points, limit_margin_rad, tool_roll, wrist_margin_rad)
+    branch_list = list(range(8)) if branches is None else [int(b) for b in branches]
+    if not branch_list or any(b < 0 or b > 7 for b in branch_list):
+        raise _core.InvalidInputError(f"{caller}: branches must be a non-empty list of indices 0..7")
+    return problem, P, N, first, count, branch_list
+
+
 def finalize_placement(problem, robot, tool, P, N, x, branch: int, *, method: str,
                        profile_points: Optional[int] = None) -> PlacementResult:
     """Tool-roll resolution of the full curve at decision x, and its speed-limit profile.
@@ -207,14 +224,9 @@ def optimize_placement(robot: _core.RobotModel, curve, tool: str | np.ndarray = 
     curve 1 crawled through its run-out at 135 mm/s).  The result covers the curve's points only; its
     profile is the curve's, `search_min_speed_mm_s` the optimized quantity with the run-outs."""
     t_start = time.perf_counter()
-    P, N = curve_arrays(curve)
-    count, first = len(P), 0
-    if runout_mm:
-        P, N, first = curve_with_runouts(P, N, runout_mm)
-    problem, _ = make_problem(robot, tool, P, N, search_points, limit_margin_rad, tool_roll, wrist_margin_rad)
-    branch_list = list(range(8)) if branches is None else [int(b) for b in branches]
-    if not branch_list or any(b < 0 or b > 7 for b in branch_list):
-        raise _core.InvalidInputError("optimize_placement: branches must be a non-empty list of indices 0..7")
+    problem, P, N, first, count, branch_list = search_problem(
+        robot, tool, curve, runout_mm, search_points, limit_margin_rad, wrist_margin_rad, tool_roll, branches,
+        "optimize_placement")
     if popsize < 2 or maxiter < 0 or threads < 0:
         raise _core.InvalidInputError("optimize_placement: popsize >= 2, maxiter >= 0 and threads >= 0 are required")
     box = box or problem.search_box()
@@ -300,6 +312,69 @@ def optimize_placement(robot: _core.RobotModel, curve, tool: str | np.ndarray = 
                                 profile_points=profile_points)
     result.evaluations = evaluations
     result.history = history
+    if runout_mm:
+        result = restrict_to_curve(result, robot, first, count, profile_points)
+        result.runout_mm = float(runout_mm)
+    result.wall_time_s = time.perf_counter() - t_start
+    return result
+
+
+def part_pose_from_xyzwpr(values: Sequence[float]) -> np.ndarray:
+    """4x4 part pose (curve frame -> robot base, mm) from x, y, z (mm) and w, p, r (deg): rotations about
+    the base's fixed x, y and z axes in that order, R = Rz(r) Ry(p) Rx(w) (FANUC user-frame WPR; ABB's
+    work-object Euler angles as RobotStudio shows them, ZYX)."""
+    v = np.asarray(values, dtype=float).ravel()
+    if v.shape != (6,) or not np.all(np.isfinite(v)):
+        raise _core.InvalidInputError(f"part pose: expected 6 finite numbers x,y,z (mm), w,p,r (deg), got {list(v)}")
+    w, p, r = np.radians(v[3:])
+    cx, sx, cy, sy, cz, sz = np.cos(w), np.sin(w), np.cos(p), np.sin(p), np.cos(r), np.sin(r)
+    Rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    Ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    Rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    T = np.eye(4)
+    T[:3, :3] = Rz @ Ry @ Rx
+    T[:3, 3] = v[:3]
+    return T
+
+
+def fixed_pose_placement(robot: _core.RobotModel, curve, part_pose: np.ndarray, tool: str | np.ndarray = "paint_gun", *,
+                         search_points: int = 500, branches: Optional[Sequence[int]] = None, roll_samples: int = 72,
+                         limit_margin_rad: float = 0.2, wrist_margin_rad: float = 0.1, threads: int = 2,
+                         runout_mm: float = 0.0, profile_points: Optional[int] = None,
+                         tool_roll: Optional[ToolRollOptions] = None) -> PlacementResult:
+    """Redundancy resolution for a part whose pose is given (a fixture the cell already has): only the
+    initial tool roll and the IK branch are searched, for the highest minimum path-speed limit.  The
+    roll is sampled at `roll_samples` values over [-pi, pi) on every branch, the best candidate refined
+    by a bounded scalar search, and the full curve resolved.  `part_pose`: 4x4, curve frame -> base (mm).
+    UnreachableError, naming the best candidate's reason, when no roll and branch track the curve."""
+    t_start = time.perf_counter()
+    T = np.asarray(part_pose, dtype=float)
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        raise _core.InvalidInputError(f"part pose: expected a finite 4x4 matrix, got shape {T.shape}")
+    Rm = T[:3, :3]
+    if not (np.allclose(Rm.T @ Rm, np.eye(3), atol=1e-6) and np.linalg.det(Rm) > 0 and np.allclose(T[3], [0, 0, 0, 1])):
+        raise _core.InvalidInputError("part pose: the 3x3 block must be a rotation and the last row [0, 0, 0, 1]")
+    if roll_samples < 4:
+        raise _core.InvalidInputError("fixed_pose_placement: roll_samples must be at least 4")
+    problem, P, N, first, count, branch_list = search_problem(
+        robot, tool, curve, runout_mm, search_points, limit_margin_rad, wrist_margin_rad, tool_roll, branches,
+        "fixed_pose_placement")
+    thetas = np.linspace(-np.pi, np.pi, int(roll_samples), endpoint=False)
+    X = np.array([problem.decision_of(T, th) for th in thetas for _ in branch_list])
+    B = [b for _ in thetas for b in branch_list]
+    out = problem.evaluate_population(np.ascontiguousarray(X), B, threads)
+    k = int(np.argmin(out["objective"]))
+    if out["objective"][k] > 0:
+        detail = problem.evaluate(X[k], B[k]).message
+        raise _core.UnreachableError(f"fixed part pose: no tool roll and IK branch track the curve (best candidate: "
+                                     f"roll {X[k][6]:.3f} rad on branch {_core.IkBranch.from_index(B[k]).label}: {detail})")
+    branch, step = B[k], 2 * np.pi / len(thetas)
+    ref = minimize_scalar(lambda th: problem.evaluate(problem.decision_of(T, th), branch).objective,
+                          bounds=(X[k][6] - step, X[k][6] + step), method="bounded", options={"xatol": 1e-4})
+    theta = float(ref.x) if ref.fun < out["objective"][k] else float(X[k][6])
+    result = finalize_placement(problem, robot, tool, P, N, problem.decision_of(T, theta), branch, method="fixed",
+                                profile_points=profile_points)
+    result.evaluations = len(X) + int(ref.nfev)
     if runout_mm:
         result = restrict_to_curve(result, robot, first, count, profile_points)
         result.runout_mm = float(runout_mm)

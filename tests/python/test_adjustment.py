@@ -148,3 +148,21 @@ def test_ramp_runout_follows_the_profile_and_the_job_retries_its_fastest_form(ab
     assert b[-1] - a[-1] == pytest.approx(40.0, abs=0.5) and b[1] - a[1] == pytest.approx(40.0, abs=0.5)
     assert job.speed.speed_mm_s == max(first.speed.speed_mm_s, retry.speed.speed_mm_s)
     assert job.baseline_speed.speed_mm_s == max(first.baseline_speed.speed_mm_s, retry.baseline_speed.speed_mm_s)
+
+
+def test_speed_search_meets_the_spec_it_is_given(abb, curve1_baseline):
+    # A welding-like spec (0.2 mm) must give a lower speed than the product spec, a loose one (1 mm) a
+    # higher one, and every passing trial meets the spec asked for, not the default.
+    placement, program = curve1_baseline
+    found = {}
+    for mm in (0.2, 0.5, 1.0):
+        r = pipeline.fastest_speed(abb, placement, program, adjust=False, tolerance_mm_s=10.0,
+                                   spec=ct.TrackingSpec(max_position_error_mm=mm))
+        assert r.found
+        summary = r.best.tracking.summary
+        assert summary.spec.max_position_error_mm == mm and summary.max_position_error_mm <= mm
+        assert all(t.max_position_error_mm > mm or t.speed_cv > 0.05 for t in r.trials if not t.passed)
+        found[mm] = r.speed_mm_s
+    assert found[0.2] < found[0.5] < found[1.0]
+    with pytest.raises(ValueError, match="max_position_error_mm"):
+        pipeline.fastest_speed(abb, placement, program, adjust=False, spec=ct.TrackingSpec(max_position_error_mm=-1))

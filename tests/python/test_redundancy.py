@@ -269,3 +269,47 @@ def test_demo_plans_curve1_and_writes_its_program(tmp_path, capsys):
     assert "fanuc_m710ic_70" in out and "placement gain over the baseline" in out and "segments" in out
     program = ct.load_program(tmp_path / "curve1_program.json")
     assert len(program.primitives) >= 3 and program.primitives[0].type == ct.MotionType.MoveJ
+
+
+def test_part_pose_from_xyzwpr_composes_fixed_axis_rotations():
+    T = placement.part_pose_from_xyzwpr([100, -20, 300, 90, 0, 0])  # Rx(90): y -> z
+    np.testing.assert_allclose(T[:3, :3] @ [0, 1, 0], [0, 0, 1], atol=1e-12)
+    np.testing.assert_allclose(T[:3, 3], [100, -20, 300])
+    T = placement.part_pose_from_xyzwpr([0, 0, 0, 90, 0, 90])  # Rz(90) Rx(90): y -> z -> z, x -> y
+    np.testing.assert_allclose(T[:3, :3] @ [0, 1, 0], [0, 0, 1], atol=1e-12)
+    np.testing.assert_allclose(T[:3, :3] @ [1, 0, 0], [0, 1, 0], atol=1e-12)
+    with pytest.raises(ValueError, match="6 finite numbers"):
+        placement.part_pose_from_xyzwpr([0, 0, 0, np.nan, 0, 0])
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_fixed_part_pose_keeps_the_pose_and_chooses_roll_and_branch(name):
+    # The baseline's pose given as the cell's fixture: the part stays there, and roll and branch are
+    # chosen at least as well as the baseline's (tool x along the curve, most manipulable branch).
+    robot = ct.load_robot(name)
+    curve = curve1(2000)
+    base = baseline.baseline_placement(robot, curve)
+    fixed = placement.fixed_pose_placement(robot, curve, base.part_pose, threads=2)
+    assert fixed.method == "fixed"
+    np.testing.assert_allclose(fixed.part_pose, base.part_pose, atol=1e-9)
+    np.testing.assert_allclose(fixed.positions, base.positions, atol=1e-9)
+    check_tracking(robot, fixed.tool_roll, fixed.positions, fixed.normals)
+    assert fixed.min_speed_limit_mm_s >= 0.99 * base.min_speed_limit_mm_s
+    # With the program's run-outs searched too, the result still covers the curve's own points.
+    with_runouts = placement.fixed_pose_placement(robot, curve, base.part_pose, runout_mm=50.0)
+    assert with_runouts.joints.shape == (2000, 6) and with_runouts.runout_mm == 50.0
+    np.testing.assert_allclose(with_runouts.positions, base.positions, atol=1e-9)
+
+
+def test_fixed_part_pose_rejects_bad_and_unreachable_poses():
+    robot = ct.load_robot("abb_irb6640_180_255")
+    curve = curve1(500)
+    far = placement.part_pose_from_xyzwpr([10_000, 0, 500, 0, 0, 0])
+    with pytest.raises(ct.UnreachableError, match="fixed part pose: no tool roll and IK branch"):
+        placement.fixed_pose_placement(robot, curve, far)
+    skew = np.eye(4)
+    skew[0, 1] = 0.5
+    with pytest.raises(ValueError, match="must be a rotation"):
+        placement.fixed_pose_placement(robot, curve, skew)
+    with pytest.raises(ValueError, match="4x4"):
+        placement.fixed_pose_placement(robot, curve, np.eye(3))

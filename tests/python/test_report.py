@@ -18,10 +18,11 @@ def test_run_writes_programs_and_a_report_that_agree(tmp_path, capsys):
     np.savetxt(path, np.hstack([curve.positions, curve.normals]), delimiter=",", header="x,y,z,nx,ny,nz", comments="")
     out = tmp_path / "results"
     rc = cli.main(["run", "--curve", str(path), "--generations", "3", "--segment-lengths", "10,20", "--out", str(out),
-                   "--quiet"])
+                   "--quiet", "--max-error-mm", "0.45", "--max-speed-cv-percent", "4"])
     assert rc == 0
     text = capsys.readouterr().out
     assert "program forms" in text and "written:" in text
+    assert "spec: max position error 0.45 mm, max normal error 3 deg, speed cv 4 %" in text
     names = sorted(p.name for p in out.iterdir())
     assert names == ["my-part_adjusted_program.json", "my-part_adjusted_program.mod", "my-part_program.json",
                      "my-part_report.json"]
@@ -34,6 +35,8 @@ def test_run_writes_programs_and_a_report_that_agree(tmp_path, capsys):
     assert ours["speed_mm_s"] == max(f["speed_mm_s"] for f in report["forms"] if f["speed_mm_s"] is not None)
     adjusted = ct.load_program(str(out / "my-part_adjusted_program.json"))
     assert adjusted.primitives[1].speed.v_tcp_mm_s == pytest.approx(ours["speed_mm_s"])
+    # The spec asked for on the command line is the one reported and met.
+    assert report["spec"]["max_position_error_mm"] == 0.45 and report["spec"]["max_speed_cv"] == pytest.approx(0.04)
     assert ours["tracking"]["max_position_error_mm"] < report["spec"]["max_position_error_mm"]
     assert ours["tracking"]["speed_cv"] < report["spec"]["max_speed_cv"]
     assert report["speed_ratio"] == pytest.approx(ours["speed_mm_s"] / base["speed_mm_s"])
@@ -50,4 +53,29 @@ def test_run_rejects_bad_arguments_by_name(tmp_path, capsys):
     assert "--segment-lengths" in capsys.readouterr().err
     assert cli.main(["run", "--curve", str(tmp_path / "missing.csv"), "--out", str(tmp_path)]) == 2
     assert "missing.csv" in capsys.readouterr().err
+    for flag in ("--max-error-mm", "--max-normal-error-deg", "--max-speed-cv-percent"):
+        assert cli.main(["run", "--curve", "curve1", flag, "-1", "--out", str(tmp_path)]) == 2
+        assert flag in capsys.readouterr().err
     assert not any(tmp_path.iterdir())
+
+
+def test_run_with_a_given_part_pose_keeps_it(tmp_path, capsys):
+    from scipy.spatial.transform import Rotation
+
+    abb = ct.load_robot("abb_irb6640_180_255")
+    curve = ct.builtin_curve("curve1", points=3000)
+    T = ct.baseline_placement(abb, curve).part_pose
+    wpr = Rotation.from_matrix(T[:3, :3]).as_euler("xyz", degrees=True)  # fixed axes: Rz Ry Rx
+    pose = ",".join(f"{v:.9f}" for v in [*T[:3, 3], *wpr])
+    path = tmp_path / "fixtured.csv"
+    np.savetxt(path, np.hstack([curve.positions, curve.normals]), delimiter=",", header="x,y,z,nx,ny,nz", comments="")
+    rc = cli.main(["run", "--curve", str(path), f"--part-pose={pose}", "--primitives", "movel", "--segment-lengths", "20",
+                   "--out", str(tmp_path / "out"), "--quiet"])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "searching the tool roll and IK branch only" in text and "curvetrack (given part pose" in text
+    report = json.loads((tmp_path / "out" / "fixtured_report.json").read_text())
+    assert report["placement"]["method"] == "fixed"
+    np.testing.assert_allclose(report["placement"]["part_pose"], T, atol=1e-6)
+    assert cli.main(["run", "--curve", "curve1", "--part-pose", "1,2,3", "--out", str(tmp_path / "bad")]) == 2
+    assert "--part-pose" in capsys.readouterr().err
