@@ -167,12 +167,80 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_check(args: argparse.Namespace) -> int:
+    """A program (JSON) run once on the controller emulator and measured against its curve: what a
+    programmer's own program, or one of ours at another speed, achieves."""
+    import json
+    from pathlib import Path
+
+    from .curves import builtin_curve, read_curve
+    from .metrics import format_summary
+    from .pipeline import check_program
+    from .placement import part_pose_from_xyzwpr
+    from .programs import load_program
+    from .robots import load_robot
+
+    program = load_program(args.program)
+    robot = load_robot(program.robot)
+    curve_name, pose = args.curve, None
+    if args.report:
+        path = Path(args.report)
+        report = json.loads(path.read_text())
+        if report.get("schema") != "curvetrack.job_report":
+            raise ValueError(f"--report {path}: not a curvetrack job report (schema {report.get('schema')!r})")
+        try:
+            curve_name = curve_name or report["curve"]
+            pose = np.asarray(report["placement"]["part_pose"], dtype=float)
+        except (KeyError, TypeError):
+            raise ValueError(f"--report {path}: no curve or placement part_pose in it") from None
+        if pose.shape != (4, 4):
+            raise ValueError(f"--report {path}: placement part_pose is not a 4x4 matrix")
+    if args.part_pose:
+        pose = part_pose_from_xyzwpr(_numbers(args.part_pose, "--part-pose", "x,y,z (mm),w,p,r (deg)", count=6))
+    if not curve_name:
+        raise ValueError("check: give the desired curve (--curve) or the job report that names it (--report)")
+    curve = builtin_curve(curve_name) if curve_name in _builtin_names() else read_curve(curve_name)
+    P, N = np.asarray(curve.positions), np.asarray(curve.normals)
+    if pose is not None:  # curve frame -> robot base
+        P, N = P @ pose[:3, :3].T + pose[:3, 3], N @ pose[:3, :3].T
+    if args.speed is not None and not (np.isfinite(args.speed) and args.speed > 0):
+        raise ValueError(f"--speed must be a positive number of mm/s, not {args.speed}")
+    execution, tracking = check_program(robot, program, P, N, spec=_spec(args), speed_mm_s=args.speed,
+                                        dynamics=not args.kinematic)
+    where = "in the robot base" if pose is None else "placed by the part pose"
+    print(f"{args.program}: {len(program) - 1} moves for {robot.name} on the curve {curve_name} ({where})"
+          + (f", reprogrammed at {args.speed:g} mm/s" if args.speed is not None else "")
+          + (", controller reference path (no servo model)" if args.kinematic else ""))
+    print(f"  cycle time {execution.cycle_time_s:.3f} s, executed path {execution.path_length_mm:.1f} mm")
+    for w in execution.warnings:
+        if w.primitive == 0 and w.code == "zero_length":
+            continue  # the run starts at the program's start joints: its MoveJ there has nothing to do
+        print(f"  warning (primitive {w.primitive}, {w.code}): {w.message}")
+    print(format_summary(tracking.summary))
+    if args.log:
+        smp = tracking.samples
+        cols = np.column_stack([smp.t_s, np.asarray(execution.q), smp.tcp_mm, smp.speed_mm_s, smp.position_error_mm,
+                                np.degrees(smp.normal_error_rad), smp.counted.astype(float)])
+        header = "t_s,q1,q2,q3,q4,q5,q6,x_mm,y_mm,z_mm,speed_mm_s,position_error_mm,normal_error_deg,counted"
+        np.savetxt(args.log, cols, delimiter=",", header=header, comments="", fmt="%.9g")
+        print(f"  written: {args.log}")
+    return 0 if tracking.summary.passed else 1
+
+
 def _cmd_robots(args: argparse.Namespace) -> int:
     from .robots import available_robots
 
     for name in available_robots():
         print(name)
     return 0
+
+
+def _add_spec_arguments(p: argparse.ArgumentParser) -> None:
+    """The tracking spec's thresholds (`run` and `check`)."""
+    p.add_argument("--max-error-mm", type=float, help="spec: max TCP position error, mm (default 0.5)")
+    p.add_argument("--max-normal-error-deg", type=float, help="spec: max tool-z (normal) error, deg (default 3)")
+    p.add_argument("--max-speed-cv-percent", type=float,
+                   help="spec: max TCP speed standard deviation, %% of the mean (default 5)")
 
 
 def _add_curve_job_arguments(p: argparse.ArgumentParser) -> None:
@@ -208,10 +276,7 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument("--name", help="file name stem (default: the curve's name)")
     run.add_argument("--part-pose", help="keep the part where the cell has it: x,y,z (mm),w,p,r (deg) of the curve "
                      "frame in the robot base, R = Rz(r) Ry(p) Rx(w); only the tool roll and IK branch are searched")
-    run.add_argument("--max-error-mm", type=float, help="spec: max TCP position error, mm (default 0.5)")
-    run.add_argument("--max-normal-error-deg", type=float, help="spec: max tool-z (normal) error, deg (default 3)")
-    run.add_argument("--max-speed-cv-percent", type=float,
-                     help="spec: max TCP speed standard deviation, %% of the mean (default 5)")
+    _add_spec_arguments(run)
     run.set_defaults(func=_cmd_run)
     place = sub.add_parser("place", help="placement search: part pose, tool roll and IK branch")
     _add_curve_job_arguments(place)
@@ -224,6 +289,18 @@ def main(argv: list[str] | None = None) -> int:
     export.add_argument("--tool-load-kg", type=float, help="RAPID: the tool's mass, kg (without it 1 kg is written and flagged)")
     export.add_argument("--tool-cog-mm", help="RAPID: the tool's centre of gravity x,y,z in the flange frame, mm")
     export.set_defaults(func=_cmd_export)
+    check = sub.add_parser("check", help="run a program (JSON) once on the controller emulator and measure it "
+                           "against its curve: pass/fail on the spec (exit 0 / 1)")
+    check.add_argument("program", help="program JSON file (curvetrack.program schema), e.g. out/curve1_adjusted_program.json")
+    check.add_argument("--curve", help="the desired curve: built-in name or CSV file (default: the one --report names)")
+    check.add_argument("--report", help="a job report (curvetrack run): the curve and the part pose come from it")
+    check.add_argument("--part-pose", help="x,y,z (mm),w,p,r (deg) placing the curve in the robot base "
+                       "(default: the report's, else the curve is in the robot base already)")
+    check.add_argument("--speed", type=float, help="reprogram every move at this TCP speed, mm/s")
+    check.add_argument("--kinematic", action="store_true", help="the controller's reference path, no servo model")
+    check.add_argument("--log", help="write the executed samples as CSV (t, joints, TCP, speed, errors)")
+    _add_spec_arguments(check)
+    check.set_defaults(func=_cmd_check)
     lst = sub.add_parser("robots", help="list the robots found by name")
     lst.set_defaults(func=_cmd_robots)
     args = parser.parse_args(argv)

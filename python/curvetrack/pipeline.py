@@ -24,6 +24,8 @@ import warnings
 from dataclasses import dataclass, field, replace
 from typing import Callable, Optional, Sequence
 
+import numpy as np
+
 from . import adjustment, fitting
 from ._core import Controller, Program, UnreachableError, abb_zone, fanuc_zone
 from .baseline import baseline_placement
@@ -143,6 +145,19 @@ def fastest_speed(robot, placement: PlacementResult, program: Program, tool: str
     evaluator = TrackingEvaluator(placement.positions, placement.normals, spec or TrackingSpec())
     adjuster = adjustment.WaypointAdjuster(Controller(robot, tool), evaluator)
     return adjustment.fastest_passing_speed(adjuster, program, o)
+
+
+def check_program(robot, program: Program, positions_mm, normals, *, spec: Optional[TrackingSpec] = None,
+                  speed_mm_s: Optional[float] = None, dynamics: bool = True):
+    """Runs `program` once on the controller emulator and measures it against the desired curve
+    (`positions_mm` / `normals`, N x 3, robot base frame).  `speed_mm_s` reprograms every move's TCP
+    speed first; `dynamics=False` runs the controller's reference path without the servo model.
+    Returns (execution, tracking report); the report's summary says whether `spec` holds."""
+    if speed_mm_s is not None:
+        program = adjustment.with_tcp_speed(program, float(speed_mm_s))
+    evaluator = TrackingEvaluator(np.ascontiguousarray(positions_mm, dtype=float),
+                                  np.ascontiguousarray(normals, dtype=float), spec or TrackingSpec())
+    return adjustment.WaypointAdjuster(Controller(robot, program.tool), evaluator).measure(program, dynamics)
 
 
 #: Segment lengths (mm) of the equally spaced MoveL forms :func:`run_job` tries.  The best density depends

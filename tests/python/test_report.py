@@ -46,6 +46,27 @@ def test_run_writes_programs_and_a_report_that_agree(tmp_path, capsys):
     # The RAPID module holds one move per primitive of the adjusted program.
     mod = (out / "my-part_adjusted_program.mod").read_text()
     assert mod.count("MoveL ") == sum(p.type == ct.MotionType.MoveL for p in adjusted.primitives)
+    # `check` runs the adjusted program again from the report (curve and part pose) and measures what the
+    # job measured; reprogrammed twice as fast it fails the spec (exit 1), with its log written.
+    spec = ["--max-error-mm", "0.45", "--max-speed-cv-percent", "4"]
+    prog, rep = str(out / "my-part_adjusted_program.json"), str(out / "my-part_report.json")
+    assert cli.main(["check", prog, "--report", rep, *spec]) == 0
+    text = capsys.readouterr().out
+    assert "tracking: PASSED" in text and "placed by the part pose" in text and "warning" not in text
+    assert f"max position error {ours['tracking']['max_position_error_mm']:.4f} mm (limit 0.45)" in text
+    log = tmp_path / "fast.csv"
+    assert cli.main(["check", prog, "--report", rep, "--speed", str(2 * ours["speed_mm_s"]), "--log", str(log), *spec]) == 1
+    assert "tracking: FAILED" in capsys.readouterr().out
+    rows = np.loadtxt(log, delimiter=",", skiprows=1)
+    assert rows.shape[1] == 14 and rows[:, 12].max() > 0 and set(np.unique(rows[:, 13])) == {0.0, 1.0}
+    assert rows[:, 11][rows[:, 13] == 1].max() > 0.45
+    # Bad input is named: no curve, a file that is not a job report, a speed <= 0.
+    assert cli.main(["check", prog]) == 2
+    assert "--curve" in capsys.readouterr().err
+    assert cli.main(["check", prog, "--report", prog]) == 2
+    assert "not a curvetrack job report" in capsys.readouterr().err
+    assert cli.main(["check", prog, "--report", rep, "--speed", "-5"]) == 2
+    assert "--speed" in capsys.readouterr().err
 
 
 def test_run_rejects_bad_arguments_by_name(tmp_path, capsys):
