@@ -14,7 +14,7 @@
    20 mm MoveL and the greedy MoveL fit (0.02 mm): the fastest programmed speed meeting the spec and the
    ratio (the published method reports about 3x on curve 1).
 
-    PYTHONPATH=build/<name>-stage .venv/bin/python bench/adjustment.py [--generations 150] [--quick]
+    PYTHONPATH=build/<name>-stage .venv/bin/python bench/adjustment.py [--generations 300] [--quick]
 """
 from __future__ import annotations
 
@@ -94,7 +94,7 @@ def speed_text(result) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--generations", type=int, default=150, help="placement-search generations")
+    ap.add_argument("--generations", type=int, default=300, help="placement-search generations")
     ap.add_argument("--quick", action="store_true", help="part 2 on curve 1 / IRB 6640 only")
     args = ap.parse_args()
     program_forms(ct.load_robot("abb_irb6640_180_255"), args.generations)

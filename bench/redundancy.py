@@ -83,15 +83,15 @@ def main() -> None:
             ratio = opt.min_speed_limit_mm_s / base.min_speed_limit_mm_s
             print(f"  placement search: {wall:.1f} s wall on {args.threads} threads ({opt.evaluations} evaluations, "
                   f"{len(opt.history)} generations; includes the full-curve resolution)")
-            print(f"  baseline : min speed limit {base.min_speed_limit_mm_s:7.1f} mm/s, v* {base.uniform_speed_mm_s:7.1f} mm/s"
+            print(f"  baseline : min speed limit {base.min_speed_limit_mm_s:7.2f} mm/s, v* {base.uniform_speed_mm_s:7.1f} mm/s"
                   f"  (roll {base.roll:+.3f}, {base.branch.label})")
-            print(f"  optimized: min speed limit {opt.min_speed_limit_mm_s:7.1f} mm/s, v* {opt.uniform_speed_mm_s:7.1f} mm/s"
-                  f"  (roll {opt.roll:+.3f}, {opt.branch.label}); ratio {ratio:.2f}x; tracking within 1e-3 mm / 1e-4 rad: {ok}")
+            print(f"  optimized: min speed limit {opt.min_speed_limit_mm_s:7.2f} mm/s, v* {opt.uniform_speed_mm_s:7.1f} mm/s"
+                  f"  (roll {opt.roll:+.3f}, {opt.branch.label}); ratio {ratio:.3f}x; tracking within 1e-3 mm / 1e-4 rad: {ok}")
             rows.append((cname, rname, wall, base.min_speed_limit_mm_s, opt.min_speed_limit_mm_s, ratio,
                          base.uniform_speed_mm_s, opt.uniform_speed_mm_s, dense))
     print("\nsummary: curve, robot, search s, baseline / optimized min speed limit (mm/s), ratio, baseline / optimized v*, stepping pts/s")
     for r in rows:
-        print(f"  {r[0]:7s} {r[1]:20s} {r[2]:6.1f} s  {r[3]:7.1f} / {r[4]:7.1f}  {r[5]:4.2f}x  {r[6]:7.1f} / {r[7]:7.1f}  {r[8]:,.0f}")
+        print(f"  {r[0]:7s} {r[1]:20s} {r[2]:6.1f} s  {r[3]:7.1f} / {r[4]:7.1f}  {r[5]:5.3f}x  {r[6]:7.1f} / {r[7]:7.1f}  {r[8]:,.0f}")
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
 // Bindings of the redundancy resolution (tool roll), path-speed limits and placement evaluation,
 // in the submodule curvetrack._core.redundancy.  Thin: argument conversion and GIL release only.
+#include <optional>
 #include "bindings.hpp"
 
 #include "curvetrack/error.hpp"
@@ -25,11 +26,9 @@ IkBranch branch_arg(const py::object& b) {
   return IkBranch{(i & 4) == 0, (i & 2) == 0, (i & 1) != 0};
 }
 
-Decision decision_arg(const Eigen::VectorXd& x) {
-  if (x.size() != 7)
-    throw InvalidInputError("decision vector must have 7 entries [rx, ry, rz, tx, ty, tz, theta], got " +
-                            std::to_string(x.size()));
-  return x;
+std::optional<Eigen::VectorXd> bias_arg(const py::object& b) {
+  if (b.is_none()) return std::nullopt;
+  return b.cast<Eigen::VectorXd>();
 }
 
 }  // namespace
@@ -51,6 +50,7 @@ void init_redundancy(py::module_& parent) {
       .def_readwrite("joint_regularization", &ToolRollOptions::joint_regularization)
       .def_readwrite("normal_weight_mm", &ToolRollOptions::normal_weight_mm)
       .def_readwrite("joint_weights", &ToolRollOptions::joint_weights)
+      .def_readwrite("roll_bias_rad_per_mm", &ToolRollOptions::roll_bias_rad_per_mm)
       .def_readwrite("max_iterations", &ToolRollOptions::max_iterations)
       .def_readwrite("max_backtracks", &ToolRollOptions::max_backtracks)
       .def_readwrite("limit_margin_rad", &ToolRollOptions::limit_margin_rad)
@@ -85,22 +85,26 @@ void init_redundancy(py::module_& parent) {
            }),
            py::arg("robot"), py::arg("tool") = py::str("tool0"), py::arg("options") = ToolRollOptions())
       .def_property_readonly("options", &ToolRollSolver::options)
-      .def("solve", [](const ToolRollSolver& s, const Points3& P, const Points3& N, const Vector6d& q0) {
+      .def("solve", [](const ToolRollSolver& s, const Points3& P, const Points3& N, const Vector6d& q0,
+                       const py::object& roll_bias) {
+        const std::optional<Eigen::VectorXd> bias = bias_arg(roll_bias);
         py::gil_scoped_release release;
-        return s.solve(P, N, q0);
-      }, py::arg("positions"), py::arg("normals"), py::arg("q0"),
-         "Track positions/normals (N x 3, base frame) starting from joints q0")
+        return s.solve(P, N, q0, bias ? &*bias : nullptr);
+      }, py::arg("positions"), py::arg("normals"), py::arg("q0"), py::arg("roll_bias") = py::none(),
+         "Track positions/normals (N x 3, base frame) starting from joints q0 (roll_bias: rad/mm knots, "
+         "default the options')")
       .def("initial_joints", [](const ToolRollSolver& s, const Points3& P, const Points3& N, double roll,
                                 const py::object& branch) {
         return s.initial_joints(P, N, roll, branch_arg(branch));
       }, py::arg("positions"), py::arg("normals"), py::arg("roll"), py::arg("branch"))
       .def("resolve", [](const ToolRollSolver& s, const Points3& P, const Points3& N, double roll,
-                         const py::object& branch) {
+                         const py::object& branch, const py::object& roll_bias) {
         const IkBranch b = branch_arg(branch);
+        const std::optional<Eigen::VectorXd> bias = bias_arg(roll_bias);
         py::gil_scoped_release release;
-        return s.resolve(P, N, roll, b);
-      }, py::arg("positions"), py::arg("normals"), py::arg("roll"), py::arg("branch"),
-         "IK at the first point (roll, branch) then tracking");
+        return s.resolve(P, N, roll, b, bias ? &*bias : nullptr);
+      }, py::arg("positions"), py::arg("normals"), py::arg("roll"), py::arg("branch"), py::arg("roll_bias") = py::none(),
+         "IK at the first point (roll, branch) then tracking (roll_bias: rad/mm knots, default the options')");
 
   py::class_<SpeedLimitProfile>(m, "SpeedLimitProfile", "Path-speed limits along a joint path (mm/s)")
       .def_readonly("s_mm", &SpeedLimitProfile::s_mm)
@@ -136,11 +140,16 @@ void init_redundancy(py::module_& parent) {
       .def_readwrite("tool_roll", &PlacementOptions::tool_roll)
       .def_readwrite("limit_margin_rad", &PlacementOptions::limit_margin_rad)
       .def_readwrite("wrist_margin_rad", &PlacementOptions::wrist_margin_rad)
-      .def_readwrite("floor_z_mm", &PlacementOptions::floor_z_mm);
+      .def_readwrite("floor_z_mm", &PlacementOptions::floor_z_mm)
+      .def_readwrite("roll_bias_knots", &PlacementOptions::roll_bias_knots)
+      .def_readwrite("roll_bias_bound_rad_per_mm", &PlacementOptions::roll_bias_bound_rad_per_mm);
 
-  py::class_<SearchBox>(m, "SearchBox", "Bounds of [rx, ry, rz, tx, ty, tz, theta]")
+  py::class_<SearchBox>(m, "SearchBox", "Bounds of [rx, ry, rz, tx, ty, tz, theta, roll bias knots...]")
       .def(py::init([](const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
-             return SearchBox{decision_arg(lo), decision_arg(hi)};
+             if (lo.size() != hi.size() || lo.size() < 7)
+               throw InvalidInputError("SearchBox: lower and upper must have the same size, at least 7, got " +
+                                       std::to_string(lo.size()) + " and " + std::to_string(hi.size()));
+             return SearchBox{lo, hi};
            }),
            py::arg("lower"), py::arg("upper"))
       .def_readwrite("lower", &SearchBox::lower)
@@ -179,25 +188,24 @@ void init_redundancy(py::module_& parent) {
            py::arg("options") = PlacementOptions())
       .def_property_readonly("centroid", &PlacementProblem::centroid)
       .def_property_readonly("size", &PlacementProblem::size)
+      .def_property_readonly("decision_size", &PlacementProblem::decision_size)
       .def_property_readonly("solver", &PlacementProblem::solver, py::return_value_policy::reference_internal)
       .def("search_box", &PlacementProblem::search_box)
       .def("part_pose", [](const PlacementProblem& p, const Eigen::VectorXd& x) {
-        return to_matrix(p.part_pose(decision_arg(x)));
+        return to_matrix(p.part_pose(x));
       }, py::arg("x"))
       .def("decision_of", [](const PlacementProblem& p, const Eigen::Matrix4d& pose, double theta) {
-        return Eigen::VectorXd(p.decision_of(to_pose(pose, "decision_of: part pose"), theta));
+        return p.decision_of(to_pose(pose, "decision_of: part pose"), theta);
       }, py::arg("part_pose"), py::arg("theta"))
       .def("evaluate", [](const PlacementProblem& p, const Eigen::VectorXd& x, const py::object& b) {
-        const Decision d = decision_arg(x);
         const IkBranch br = branch_arg(b);
         py::gil_scoped_release release;
-        return p.evaluate(d, br);
+        return p.evaluate(x, br);
       }, py::arg("x"), py::arg("branch"))
       .def("evaluate_detail", [](const PlacementProblem& p, const Eigen::VectorXd& x, const py::object& b) {
-        const Decision d = decision_arg(x);
         const IkBranch br = branch_arg(b);
         py::gil_scoped_release release;
-        return p.evaluate_detail(d, br);
+        return p.evaluate_detail(x, br);
       }, py::arg("x"), py::arg("branch"))
       .def("evaluate_population", [](const PlacementProblem& p, const DecisionArray& X, const std::vector<int>& branches,
                                      int threads) {
@@ -222,13 +230,13 @@ void init_redundancy(py::module_& parent) {
         d["feasible"] = feas;
         return d;
       }, py::arg("X"), py::arg("branches"), py::arg("threads") = 0,
-         "Evaluate M candidates (M x 7, branch index per row) in parallel threads, GIL released: dict of arrays")
+         "Evaluate M candidates (M x decision_size, branch index per row) in parallel threads, GIL released: "
+         "dict of arrays")
       .def("refine", [](const PlacementProblem& p, const Eigen::VectorXd& x0, const py::object& b, const SearchBox& box,
                         int max_evaluations, const std::string& algorithm, const Eigen::VectorXd& step) {
-        const Decision d = decision_arg(x0), st = decision_arg(step);
         const IkBranch br = branch_arg(b);
         py::gil_scoped_release release;
-        return p.refine(d, br, box, max_evaluations, algorithm, st);
+        return p.refine(x0, br, box, max_evaluations, algorithm, step);
       }, py::arg("x0"), py::arg("branch"), py::arg("box"), py::arg("max_evaluations") = 300,
          py::arg("algorithm") = "bobyqa", py::arg("initial_step"),
          "NLopt local refinement with the branch fixed; returns the best point seen");

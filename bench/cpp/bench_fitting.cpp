@@ -118,7 +118,7 @@ int main(int argc, char** argv) {
   const redundancy::PlacementProblem prob(robot, tcp, c500.positions(), c500.normals());
   // The problem places p_base = exp([r]x)(p - c) + t with c its own centroid: convert the pose.
   const redundancy::Decision x0 = prob.decision_of(T, 0.0);
-  redundancy::Decision step;
+  redundancy::Decision step(7);
   step << 0.1, 0.1, 0.1, 100, 100, 100, 0.3;
   const auto t0 = std::chrono::steady_clock::now();
   const redundancy::RefineResult rr = prob.refine(x0, branch(br), prob.search_box(), 400, "bobyqa", step);

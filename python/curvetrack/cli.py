@@ -249,7 +249,7 @@ def _add_curve_job_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--curve", default="curve1", help="built-in curve name or CSV file (x,y,z,nx,ny,nz in mm)")
     p.add_argument("--tool", default="paint_gun")
     p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--generations", type=int, default=150, help="placement-search (differential-evolution) generations")
+    p.add_argument("--generations", type=int, default=300, help="placement-search (differential-evolution) generations")
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -260,7 +260,7 @@ def main(argv: list[str] | None = None) -> int:
     demo = sub.add_parser("demo", help="run the main job on built-in defaults")
     demo.add_argument("--robot", dest="robots", action="append", help="robot name or path (repeatable)")
     demo.add_argument("--tool", default="paint_gun", help="tool name (default: paint_gun)")
-    demo.add_argument("--generations", type=int, default=150, help="placement-search generations")
+    demo.add_argument("--generations", type=int, default=300, help="placement-search generations")
     demo.add_argument("--out", default="out", help="folder for the results (default: out)")
     demo.add_argument("--quiet", action="store_true", help="no progress bar")
     demo.set_defaults(func=_cmd_demo)

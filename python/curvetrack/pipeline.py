@@ -108,7 +108,7 @@ def extend_within_reach(program: Program, robot, tool: str, extension_mm: float)
     return program
 
 
-def plan_curve(robot, curve, tool: str = "paint_gun", *, seed: int = 1, generations: int = 150,
+def plan_curve(robot, curve, tool: str = "paint_gun", *, seed: int = 1, generations: int = 300,
                threads: int = 2, primitives: str = "movel", segment_length_mm: float = 5.0,
                fit_tolerance_mm: float = 0.02, fit_normal_tolerance_deg: float = 3.0, zone: Optional[str] = None,
                extension_mm: float = 100.0, part_pose=None,
@@ -264,7 +264,7 @@ def _job_forms(primitives: str, segment_length_mm) -> list[tuple[str, Optional[f
     raise ValueError(f"primitives must be 'auto', 'movel', 'greedy' or 'greedy_movel', not {primitives!r}")
 
 
-def run_job(robot, curve, tool: str = "paint_gun", *, seed: int = 1, generations: int = 150, threads: int = 2,
+def run_job(robot, curve, tool: str = "paint_gun", *, seed: int = 1, generations: int = 300, threads: int = 2,
             primitives: str = "auto", segment_length_mm: float | Sequence[float] = JOB_SEGMENT_LENGTHS_MM,
             fit_tolerance_mm: float = 0.02, zone: Optional[str] = None, extension_mm: float = 100.0,
             tolerance_mm_s: float = 5.0, spec: Optional[TrackingSpec] = None, part_pose=None,

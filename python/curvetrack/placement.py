@@ -45,7 +45,7 @@ class PlacementResult:
     part_pose: np.ndarray            #: 4x4, curve frame -> robot base (mm)
     roll: float                      #: initial tool roll theta (rad) at the first point
     branch: _core.IkBranch           #: IK branch of the initial joints
-    decision: np.ndarray             #: [rx, ry, rz, tx, ty, tz, theta]
+    decision: np.ndarray             #: [rx, ry, rz, tx, ty, tz, theta, roll bias knots (rad/mm)...]
     positions: np.ndarray            #: N x 3 placed curve (base frame, mm)
     normals: np.ndarray              #: N x 3 placed normals
     joints: np.ndarray               #: N x 6 joint path of the full curve (rad)
@@ -58,13 +58,18 @@ class PlacementResult:
     tool_roll: ToolRollResult        #: full-curve tracking report (errors per point)
     search_min_speed_mm_s: float = float("nan")  #: objective on the downsampled search curve (run-outs included)
     runout_mm: float = 0.0           #: straight run-in / run-out searched with the curve (not in the arrays)
+    #: roll bias knots (rad per mm of arc, evenly spaced over the searched curve, run-outs included;
+    #: empty = the minimum-norm roll): see ToolRollOptions.roll_bias_rad_per_mm
+    roll_bias_rad_per_mm: np.ndarray = field(default_factory=lambda: np.zeros(0))
     evaluations: int = 0
     wall_time_s: float = 0.0
     history: list = field(default_factory=list)  #: (generation, best min speed limit)
 
     def summary(self) -> str:
+        bias = (f", roll bias [{', '.join(f'{b:.2e}' for b in self.roll_bias_rad_per_mm)}] rad/mm"
+                if len(self.roll_bias_rad_per_mm) else "")
         return (f"{self.method}: min speed limit {self.min_speed_limit_mm_s:.1f} mm/s, v* "
-                f"{self.uniform_speed_mm_s:.1f} mm/s, roll {self.roll:.3f} rad, branch {self.branch.label}, "
+                f"{self.uniform_speed_mm_s:.1f} mm/s, roll {self.roll:.3f} rad{bias}, branch {self.branch.label}, "
                 f"max error {self.tool_roll.max_position_error_mm:.2e} mm / {self.tool_roll.max_normal_error_rad:.2e} rad")
 
 
@@ -138,7 +143,7 @@ def restrict_to_curve(result: "PlacementResult", robot, first: int, count: int,
         profile=prof, min_speed_limit_mm_s=float(prof.min_speed_limit_mm_s),
         uniform_speed_mm_s=float(prof.uniform_speed_mm_s), tool_roll=result.tool_roll,
         search_min_speed_mm_s=result.search_min_speed_mm_s, evaluations=result.evaluations,
-        wall_time_s=result.wall_time_s, history=result.history)
+        wall_time_s=result.wall_time_s, history=result.history, roll_bias_rad_per_mm=result.roll_bias_rad_per_mm)
 
 
 def subsample_indices(n: int, count: int) -> np.ndarray:
@@ -148,11 +153,14 @@ def subsample_indices(n: int, count: int) -> np.ndarray:
 
 
 def make_problem(robot, tool, P, N, search_points: int, limit_margin_rad: float,
-                 tool_roll: Optional[ToolRollOptions] = None, wrist_margin_rad: float = 0.1):
+                 tool_roll: Optional[ToolRollOptions] = None, wrist_margin_rad: float = 0.1,
+                 roll_bias_knots: int = 0, roll_bias_bound_rad_per_mm: float = 0.03):
     idx = subsample_indices(len(P), search_points)
     opts = _r.PlacementOptions()
     opts.limit_margin_rad = float(limit_margin_rad)
     opts.wrist_margin_rad = float(wrist_margin_rad)
+    opts.roll_bias_knots = int(roll_bias_knots)
+    opts.roll_bias_bound_rad_per_mm = float(roll_bias_bound_rad_per_mm)
     if tool_roll is not None:
         opts.tool_roll = tool_roll
     return _r.PlacementProblem(robot, tool, P[idx], N[idx], opts), idx
@@ -160,7 +168,7 @@ def make_problem(robot, tool, P, N, search_points: int, limit_margin_rad: float,
 
 def search_problem(robot, tool, curve, runout_mm: float, search_points: int, limit_margin_rad: float,
                    wrist_margin_rad: float, tool_roll: Optional[ToolRollOptions], branches: Optional[Sequence[int]],
-                   caller: str):
+                   caller: str, roll_bias_knots: int = 0):
     """The searched problem of a placement search: the curve (with its run-outs when `runout_mm` > 0)
     downsampled to `search_points`, and the IK branches to try.  Returns (problem, positions, normals,
     index of the curve's first point, the curve's point count, branch list)."""
@@ -168,7 +176,8 @@ def search_problem(robot, tool, curve, runout_mm: float, search_points: int, lim
     count, first = len(P), 0
     if runout_mm:
         P, N, first = curve_with_runouts(P, N, runout_mm)
-    problem, _ = make_problem(robot, tool, P, N, search_points, limit_margin_rad, tool_roll, wrist_margin_rad)
+    problem, _ = make_problem(robot, tool, P, N, search_points, limit_margin_rad, tool_roll, wrist_margin_rad,
+                              roll_bias_knots)
     branch_list = list(range(8)) if branches is None else [int(b) for b in branches]
     if not branch_list or any(b < 0 or b > 7 for b in branch_list):
         raise _core.InvalidInputError(f"{caller}: branches must be a non-empty list of indices 0..7")
@@ -187,7 +196,8 @@ def finalize_placement(problem, robot, tool, P, N, x, branch: int, *, method: st
     Pb = P @ T[:3, :3].T + T[:3, 3]
     Nb = N @ T[:3, :3].T
     solver = _r.ToolRollSolver(robot, tool, problem.solver.options)
-    tr = solver.resolve(Pb, Nb, float(x[6]), int(branch))
+    bias = x[7:]
+    tr = solver.resolve(Pb, Nb, float(x[6]), int(branch), roll_bias=bias if len(bias) else None)
     if not tr.success:
         raise _core.UnreachableError(f"{method} placement: the full curve cannot be tracked: {tr.message}")
     s = _r.arc_length(Pb)
@@ -199,14 +209,15 @@ def finalize_placement(problem, robot, tool, P, N, x, branch: int, *, method: st
         positions=Pb, normals=Nb, joints=np.asarray(tr.joints), arc_length=s, speed_limit_mm_s=speed,
         profile_indices=stations, profile=prof, min_speed_limit_mm_s=float(prof.min_speed_limit_mm_s),
         uniform_speed_mm_s=float(prof.uniform_speed_mm_s), tool_roll=tr,
-        search_min_speed_mm_s=float(-problem.evaluate(x, int(branch)).objective))
+        search_min_speed_mm_s=float(-problem.evaluate(x, int(branch)).objective), roll_bias_rad_per_mm=bias.copy())
 
 
 def optimize_placement(robot: _core.RobotModel, curve, tool: str | np.ndarray = "paint_gun", *,
                        seed: int = 0, search_points: int = 500, branches: Optional[Sequence[int]] = None,
-                       strategy: str = "best1bin", popsize: int = 15, maxiter: int = 150, tol: float = 1e-8, threads: int = 2,
-                       limit_margin_rad: float = 0.2, wrist_margin_rad: float = 0.1, refine_evaluations: int = 300,
-                       refine_algorithm: str = "bobyqa", refine_starts: int = 4, box: Optional[SearchBox] = None,
+                       strategy: str = "best1bin", popsize: int = 15, maxiter: int = 300, tol: float = 1e-8, threads: int = 2,
+                       limit_margin_rad: float = 0.1, wrist_margin_rad: float = 0.1, refine_evaluations: int = 1500,
+                       refine_algorithm: str = "minimax", refine_starts: int = 4, box: Optional[SearchBox] = None,
+                       roll_bias_knots: int = 4,
                        use_baseline_seed: bool = True, time_limit_s: Optional[float] = None,
                        profile_points: Optional[int] = None, tool_roll: Optional[ToolRollOptions] = None,
                        runout_mm: float = 0.0,
@@ -222,14 +233,26 @@ def optimize_placement(robot: _core.RobotModel, curve, tool: str | np.ndarray = 
     :func:`curve_with_runouts`): the program runs them to be at speed over the whole curve, and a
     placement whose curve ends at the edge of the workspace leaves them no room (the FANUC arm on
     curve 1 crawled through its run-out at 135 mm/s).  The result covers the curve's points only; its
-    profile is the curve's, `search_min_speed_mm_s` the optimized quantity with the run-outs."""
+    profile is the curve's, `search_min_speed_mm_s` the optimized quantity with the run-outs.
+
+    `roll_bias_knots` > 0 adds that many decision variables that turn the tool roll along the curve
+    beyond the minimum-norm choice (ToolRollOptions.roll_bias_rad_per_mm; 0 = the published method's
+    roll).  `refine_algorithm="minimax"` refines on the epigraph of the minimum (NLopt COBYLA with
+    one constraint per station), which keeps following the several stations that bind together at
+    the optimum.  Curve 1 on the M-710iC/70: 341 mm/s with neither, 363 with both."""
     t_start = time.perf_counter()
     problem, P, N, first, count, branch_list = search_problem(
         robot, tool, curve, runout_mm, search_points, limit_margin_rad, wrist_margin_rad, tool_roll, branches,
-        "optimize_placement")
+        "optimize_placement", roll_bias_knots)
+    n = int(problem.decision_size)  # decision entries: pose, theta, roll-bias knots (the branch comes after)
     if popsize < 2 or maxiter < 0 or threads < 0:
         raise _core.InvalidInputError("optimize_placement: popsize >= 2, maxiter >= 0 and threads >= 0 are required")
-    box = box or problem.search_box()
+    default_box = problem.search_box()
+    box = box or default_box
+    if len(box.lower) == 7 and n > 7:  # a pose-and-roll box: the roll-bias knots keep their default bounds
+        box = SearchBox(np.r_[box.lower, default_box.lower[7:]], np.r_[box.upper, default_box.upper[7:]])
+    if len(box.lower) != n:
+        raise _core.InvalidInputError(f"optimize_placement: the search box has {len(box.lower)} entries, expected 7 or {n}")
     lower = np.append(np.asarray(box.lower, dtype=float), 0.0)
     upper = np.append(np.asarray(box.upper, dtype=float), float(len(branch_list) - 1))
     bounds = list(zip(lower, upper))
@@ -239,8 +262,8 @@ def optimize_placement(robot: _core.RobotModel, curve, tool: str | np.ndarray = 
     def objective(X: np.ndarray) -> np.ndarray:
         nonlocal evaluations
         Xt = np.atleast_2d(np.asarray(X, dtype=float).T)  # scipy passes (n_params, S)
-        b = branch_arr[np.clip(np.rint(Xt[:, 7]).astype(int), 0, len(branch_list) - 1)]
-        out = problem.evaluate_population(np.ascontiguousarray(Xt[:, :7]), b.tolist(), threads)
+        b = branch_arr[np.clip(np.rint(Xt[:, n]).astype(int), 0, len(branch_list) - 1)]
+        out = problem.evaluate_population(np.ascontiguousarray(Xt[:, :n]), b.tolist(), threads)
         evaluations += len(Xt)
         return out["objective"]
 
@@ -275,7 +298,7 @@ def optimize_placement(robot: _core.RobotModel, curve, tool: str | np.ndarray = 
     de = differential_evolution(
         objective, bounds, strategy=strategy, maxiter=maxiter, popsize=popsize, tol=tol, atol=0.0,
         mutation=(0.5, 1.0), recombination=0.7, rng=np.random.default_rng(seed), init="latinhypercube",
-        polish=False, vectorized=True, updating="deferred", integrality=[False] * 7 + [True], x0=x0,
+        polish=False, vectorized=True, updating="deferred", integrality=[False] * n + [True], x0=x0,
         callback=de_callback)
     if not np.isfinite(de.fun) or de.fun > 0:
         raise _core.UnreachableError("optimize_placement: no feasible placement found in the search box "
@@ -283,7 +306,7 @@ def optimize_placement(robot: _core.RobotModel, curve, tool: str | np.ndarray = 
     # Local refinement (NLopt, in C++, GIL released) from the best `refine_starts` members of the final
     # population with distinct branches or decisions, in parallel; the best refined point wins.
     def branch_of(member) -> int:
-        return branch_list[int(np.clip(np.rint(member[7]), 0, len(branch_list) - 1))]
+        return branch_list[int(np.clip(np.rint(member[n]), 0, len(branch_list) - 1))]
 
     pop = np.asarray(de.population, dtype=float)
     energies = np.asarray(de.population_energies, dtype=float)
@@ -294,22 +317,34 @@ def optimize_placement(robot: _core.RobotModel, curve, tool: str | np.ndarray = 
             break
         if all(branch_of(pop[k]) != branch_of(x) or np.max(np.abs(pop[k] - x) / scale) > 0.02 for _, x in starts):
             starts.append((float(energies[k]), pop[k]))
-    best_f, x, branch = float(de.fun), np.asarray(de.x[:7], dtype=float), branch_of(de.x)
+    candidates = [(float(de.fun), np.asarray(de.x[:n], dtype=float), branch_of(de.x))]
     if refine_evaluations > 1:
-        step = np.array([0.05, 0.05, 0.05, 20.0, 20.0, 20.0, 0.05])
+        step = np.r_[0.05, 0.05, 0.05, 20.0, 20.0, 20.0, 0.05, np.full(n - 7, 2e-4)]
 
         def run(start):
-            return start, problem.refine(start[1][:7], branch_of(start[1]), box, refine_evaluations,
+            return start, problem.refine(start[1][:n], branch_of(start[1]), box, refine_evaluations,
                                          refine_algorithm, step)
 
         with ThreadPoolExecutor(max_workers=max(1, threads or os.cpu_count() or 1)) as pool:
             refined = list(pool.map(run, starts))
         for start, ref in refined:  # in start order: deterministic whatever the thread timing
             evaluations += ref.evaluations
-            if ref.objective < best_f:
-                best_f, x, branch = float(ref.objective), np.asarray(ref.x, dtype=float), branch_of(start[1])
-    result = finalize_placement(problem, robot, tool, P, N, x, branch, method="optimized",
-                                profile_points=profile_points)
+            if ref.objective < 0:
+                candidates.append((float(ref.objective), np.asarray(ref.x, dtype=float), branch_of(start[1])))
+    # The full-curve resolution of each candidate (tens of ms each) decides: stepping 100 times denser
+    # moves the roll, and with it the minimum, by a few tenths of a percent, which is the margin
+    # between the best refined candidates.
+    result, failures = None, []
+    for _, xc, bc in sorted(candidates, key=lambda c: c[0]):
+        try:
+            fin = finalize_placement(problem, robot, tool, P, N, xc, bc, method="optimized", profile_points=profile_points)
+        except _core.UnreachableError as e:
+            failures.append(str(e))
+            continue
+        if result is None or fin.min_speed_limit_mm_s > result.min_speed_limit_mm_s:
+            result = fin
+    if result is None:
+        raise _core.UnreachableError("optimize_placement: no candidate tracks the full curve: " + "; ".join(failures))
     result.evaluations = evaluations
     result.history = history
     if runout_mm:

@@ -42,7 +42,8 @@ def _speed_result(result) -> dict:
 
 def _placement(p) -> dict:
     return {"method": p.method, "part_pose": np.asarray(p.part_pose).tolist(), "roll_rad": float(p.roll),
-            "branch": p.branch.label, "min_speed_limit_mm_s": float(p.min_speed_limit_mm_s),
+            "branch": p.branch.label, "roll_bias_rad_per_mm": np.asarray(p.roll_bias_rad_per_mm, dtype=float).tolist(),
+            "min_speed_limit_mm_s": float(p.min_speed_limit_mm_s),
             "uniform_speed_mm_s": float(p.uniform_speed_mm_s),
             "max_tracking_error_mm": float(p.tool_roll.max_position_error_mm)}
 

@@ -367,12 +367,17 @@ TEST(RedundancyPlacement, PopulationIsDeterministicAndPenaltiesAreOrdered) {
   int best_b = 0;
   for (int b = 1; b < 8; ++b)
     if (r1[b].objective < r1[best_b].objective) best_b = b;
-  Decision step;
+  Decision step(7);
   step << 0.05, 0.05, 0.05, 20, 20, 20, 0.05;
   const RefineResult rr = prob.refine(x, IkBranch{(best_b & 4) == 0, (best_b & 2) == 0, (best_b & 1) != 0}, box, 40,
                                       "bobyqa", step);
   EXPECT_LE(rr.objective, r1[best_b].objective);
   EXPECT_LE(rr.evaluations, 40);
+  // The minimax (epigraph) refinement keeps the same contract: never worse, within its budget.
+  const RefineResult rm = prob.refine(x, IkBranch{(best_b & 4) == 0, (best_b & 2) == 0, (best_b & 1) != 0}, box, 40,
+                                      "minimax", step);
+  EXPECT_LE(rm.objective, r1[best_b].objective);
+  EXPECT_LE(rm.evaluations, 41);
   EXPECT_THROW(prob.refine(x, IkBranch{}, box, 10, "bogus", step), InvalidInputError);
 }
 
@@ -405,6 +410,59 @@ TEST(RedundancyToolRoll, JointWeightsSteerTheFreeRollAndOptionsAreValidated) {
   bad = ToolRollOptions();
   bad.max_iterations = 0;
   EXPECT_THROW(ToolRollSolver(r, Pose::Identity(), bad), InvalidInputError);
+}
+
+// A roll bias turns the tool about its own axis by about bias x arc length beyond the minimum-norm
+// roll, the curve still tracked; a zero bias changes nothing; the placement problem carries the bias
+// knots as decision variables after theta.
+TEST(RedundancyToolRoll, RollBiasTurnsTheToolAboutItsAxisAlongTheCurve) {
+  const RobotModel r = RobotModel::load("abb_irb6640_180_255", kSearch);
+  Points3 P, N, Pb, Nb;
+  curve1(500, P, N);
+  place(curve1_pose(centre_for(r), P), P, N, Pb, Nb);
+  const ToolRollSolver solver(r, r.tool("paint_gun").flange_T_tcp);
+  const Vector6d q0 = solver.initial_joints(Pb, Nb, 0.0, IkBranch{true, true, false});
+  const ToolRollResult a = solver.solve(Pb, Nb, q0);
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(3), bias = Eigen::VectorXd::Constant(1, 4e-4);
+  const ToolRollResult z = solver.solve(Pb, Nb, q0, &zero), b = solver.solve(Pb, Nb, q0, &bias);
+  ASSERT_TRUE(a.success && z.success && b.success) << a.message << b.message;
+  EXPECT_EQ(z.joints, a.joints);
+  EXPECT_LE(b.max_position_error_mm, 1e-3);
+  EXPECT_LE(b.max_normal_error_rad, 1e-5);
+  double length = 0;
+  for (Eigen::Index i = 1; i < Pb.rows(); ++i) length += (Pb.row(i) - Pb.row(i - 1)).norm();
+  Eigen::Vector3d p;
+  Eigen::Matrix3d Ra, Rb;
+  Jacobian6d J;
+  solver.kinematics().fk_jacobian(a.joints.bottomRows<1>().transpose(), p, Ra, J);
+  solver.kinematics().fk_jacobian(b.joints.bottomRows<1>().transpose(), p, Rb, J);
+  const double turned = std::atan2(Ra.col(0).cross(Rb.col(0)).dot(Ra.col(2)), Ra.col(0).dot(Rb.col(0)));
+  EXPECT_NEAR(turned, 4e-4 * length, 0.05 * 4e-4 * length);
+  const Eigen::VectorXd nan = Eigen::VectorXd::Constant(2, std::nan(""));
+  EXPECT_THROW(solver.solve(Pb, Nb, q0, &nan), InvalidInputError);
+
+  PlacementOptions with_bias;
+  with_bias.roll_bias_knots = 4;
+  const PlacementProblem plain(r, r.tool("paint_gun").flange_T_tcp, P, N), biased(r, r.tool("paint_gun").flange_T_tcp, P, N, with_bias);
+  EXPECT_EQ(plain.decision_size(), 7);
+  EXPECT_EQ(biased.decision_size(), 11);
+  const SearchBox box = biased.search_box();
+  EXPECT_EQ(box.lower.size(), 11);
+  EXPECT_DOUBLE_EQ(box.upper[10], with_bias.roll_bias_bound_rad_per_mm);
+  const Decision x7 = plain.decision_of(curve1_pose(centre_for(r), P), 0.0);
+  Decision x11 = biased.decision_of(curve1_pose(centre_for(r), P), 0.0);
+  ASSERT_EQ(x11.size(), 11);
+  EXPECT_EQ(x11.head<7>(), x7);
+  EXPECT_EQ(x11.tail<4>(), Eigen::Vector4d::Zero());
+  const IkBranch br{true, true, false};
+  EXPECT_EQ(biased.evaluate(x11, br).objective, plain.evaluate(x7, br).objective);
+  x11.tail<4>().setConstant(4e-4);
+  EXPECT_NE(biased.evaluate(x11, br).objective, plain.evaluate(x7, br).objective);
+  EXPECT_THROW(biased.evaluate(x7, br), InvalidInputError);
+  EXPECT_THROW(plain.evaluate(x11, br), InvalidInputError);
+  PlacementOptions bad;
+  bad.roll_bias_knots = 17;
+  EXPECT_THROW(bad.validate(), InvalidInputError);
 }
 
 // The wrist margin: a tracked candidate whose J4 and J6 axes come closer than the margin is penalised

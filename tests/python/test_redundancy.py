@@ -139,10 +139,13 @@ def test_placement_search_is_deterministic_and_beats_baseline():
     check_tracking(robot, a.tool_roll, a.positions, a.normals)
     assert a.part_pose.shape == (4, 4) and a.joints.shape == (300, 6)
     assert a.speed_limit_mm_s.shape == (300,)
-    assert a.tool_roll.min_limit_distance_rad >= 0.2 - 1e-9  # the near-limit penalty kept it away
+    assert a.tool_roll.min_limit_distance_rad >= 0.1 - 1e-9  # the near-limit penalty kept it away
+    # The decision holds the pose, theta and the 4 roll-bias knots the result was resolved with.
+    assert a.decision.shape == (11,) and np.array_equal(a.roll_bias_rad_per_mm, a.decision[7:])
     # Evaluating the population in C++ on 1 or 2 threads gives identical objectives.
-    prob, _ = placement.make_problem(robot, "paint_gun", *placement.curve_arrays(curve), 300, 0.2)
-    X = np.tile(a.decision, (6, 1)) + np.random.default_rng(0).normal(0, 0.02, (6, 7))
+    prob, _ = placement.make_problem(robot, "paint_gun", *placement.curve_arrays(curve), 300, 0.1, roll_bias_knots=4)
+    noise = np.r_[np.full(7, 0.02), np.full(4, 1e-4)]
+    X = np.tile(a.decision, (6, 1)) + np.random.default_rng(0).normal(0, 1, (6, 11)) * noise
     o1 = prob.evaluate_population(X, [a.branch.index] * 6, 1)["objective"]
     o2 = prob.evaluate_population(X, [a.branch.index] * 6, 2)["objective"]
     np.testing.assert_array_equal(o1, o2)
@@ -175,11 +178,15 @@ def test_runout_search_leaves_the_program_room_to_stay_at_speed(fanuc):
     # FANUC on curve 1: the search without run-outs puts the curve's end at the edge of the workspace;
     # the 100 mm run-out of the program then crawls (joint 3 at its acceleration limit) and the speed on
     # the curve stops being uniform.  Searched with the run-outs, the same budget leaves them room.
+    # (Shown with the search of the minimum-norm roll, 0.2 rad margins, 150 generations; the default
+    # search, with roll bias, leaves room on this curve even without run-outs: no contrast there.)
     from curvetrack import _core, adjustment, pipeline
     curve = ct.builtin_curve("curve1")
+    published = dict(roll_bias_knots=0, limit_margin_rad=0.2, maxiter=150, refine_algorithm="bobyqa",
+                     refine_evaluations=300)
     cv = {}
     for runout in (0.0, 100.0):
-        pl = placement.optimize_placement(fanuc, curve, "paint_gun", seed=1, threads=2, runout_mm=runout)
+        pl = placement.optimize_placement(fanuc, curve, "paint_gun", seed=1, threads=2, runout_mm=runout, **published)
         assert pl.positions.shape == np.asarray(curve.positions).shape and pl.arc_length[0] == 0.0
         assert pl.runout_mm == runout
         kin = ct.Kinematics(fanuc, "paint_gun")
@@ -205,6 +212,15 @@ def test_placement_rejects_bad_input():
         prob.evaluate(np.zeros(6), 0)
     with pytest.raises(ValueError):
         prob.evaluate_population(np.full((2, 7), np.nan), [0, 0], 1)
+    # With roll-bias knots the decision vector is longer, and a short one is named as such.
+    biased, _ = placement.make_problem(robot, "paint_gun", P, N, 50, 0.1, roll_bias_knots=4)
+    assert biased.decision_size == 11 and len(biased.search_box().lower) == 11
+    with pytest.raises(ValueError, match="expected 11"):
+        biased.evaluate(np.zeros(7), 0)
+    with pytest.raises(ValueError, match="search box has 9 entries"):
+        placement.optimize_placement(robot, (P, N), box=placement.SearchBox(np.zeros(9), np.ones(9)), maxiter=1)
+    with pytest.raises(ValueError, match="roll_bias_knots"):
+        placement.optimize_placement(robot, (P, N), roll_bias_knots=40, maxiter=1)
 
 
 @pytest.mark.parametrize("name", ROBOTS)
@@ -220,7 +236,7 @@ def test_dense_curves_track_every_point(name, shared):
                                      refine_starts=1)
     assert o.joints.shape == (50_000, 6)
     check_tracking(robot, o.tool_roll, o.positions, o.normals)
-    assert o.tool_roll.min_limit_distance_rad >= 0.2 - 1e-6
+    assert o.tool_roll.min_limit_distance_rad >= 0.1 - 1e-6
 
 
 def test_unreachable_search_box_raises_with_a_clear_error():
@@ -313,3 +329,24 @@ def test_fixed_part_pose_rejects_bad_and_unreachable_poses():
         placement.fixed_pose_placement(robot, curve, skew)
     with pytest.raises(ValueError, match="4x4"):
         placement.fixed_pose_placement(robot, curve, np.eye(3))
+
+
+def test_roll_bias_and_minimax_refinement_raise_the_speed_limit(fanuc):
+    # From a placement optimised without roll bias, the bias knots (zero: the same candidate) are a
+    # freedom the minimax refinement turns into a higher minimum speed limit on the M-710iC/70, whose
+    # optimum on curve 1 is bound by several joints' accelerations at once.
+    curve = curve1(300)
+    plain = placement.optimize_placement(fanuc, curve, seed=3, search_points=300, popsize=8, maxiter=25,
+                                         roll_bias_knots=0, refine_evaluations=100)
+    assert plain.decision.shape == (7,) and plain.roll_bias_rad_per_mm.shape == (0,)
+    P, N = placement.curve_arrays(curve)
+    p0, _ = placement.make_problem(fanuc, "paint_gun", P, N, 300, 0.1)
+    p4, _ = placement.make_problem(fanuc, "paint_gun", P, N, 300, 0.1, roll_bias_knots=4)
+    x = np.r_[plain.decision, np.zeros(4)]
+    f0 = p4.evaluate(x, plain.branch).objective
+    assert f0 == p0.evaluate(plain.decision, plain.branch).objective < 0
+    step = np.r_[0.05, 0.05, 0.05, 20.0, 20.0, 20.0, 0.05, np.full(4, 2e-4)]
+    r = p4.refine(x, plain.branch, p4.search_box(), 400, "minimax", step)
+    assert r.objective < 1.01 * f0 and np.any(np.asarray(r.x)[7:] != 0)  # at least 1 % faster, by the bias
+    with pytest.raises(ValueError, match="minimax"):
+        p4.refine(x, plain.branch, p4.search_box(), 10, "simplex", step)

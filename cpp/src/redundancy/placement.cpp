@@ -35,6 +35,17 @@ void PlacementOptions::validate() const {
   if (!(wrist_margin_rad >= 0) || !(wrist_margin_rad < M_PI / 2))
     throw InvalidInputError("PlacementOptions: wrist_margin_rad must be in [0, pi/2)");
   if (!std::isfinite(floor_z_mm)) throw InvalidInputError("PlacementOptions: floor_z_mm must be finite");
+  if (roll_bias_knots < 0 || roll_bias_knots > 16)
+    throw InvalidInputError("PlacementOptions: roll_bias_knots must be in 0..16");
+  if (!(roll_bias_bound_rad_per_mm > 0) || !std::isfinite(roll_bias_bound_rad_per_mm))
+    throw InvalidInputError("PlacementOptions: roll_bias_bound_rad_per_mm must be finite and > 0");
+}
+
+void PlacementProblem::check_decision(const Decision& x, const char* what) const {
+  if (x.size() != decision_size())
+    throw InvalidInputError(std::string(what) + ": the decision vector has " + std::to_string(x.size()) +
+                            " entries, expected " + std::to_string(decision_size()) +
+                            " [rx, ry, rz, tx, ty, tz, theta" + (options_.roll_bias_knots > 0 ? ", roll bias knots" : "") + "]");
 }
 
 PlacementProblem::PlacementProblem(const RobotModel& robot, const Pose& flange_T_tcp, const Points3& positions,
@@ -72,13 +83,19 @@ SearchBox PlacementProblem::search_box() const {
   const double tool = flange_T_tcp_.translation().norm();
   const double reach = std::abs(a.shoulder_offset_mm) + a.upper_arm_mm + a.forearm_mm + a.wrist_to_flange_mm + tool;
   const double h = a.shoulder_height_mm;
+  const Eigen::Index k = options_.roll_bias_knots;
   SearchBox b;
-  b.lower << -M_PI, -M_PI, -M_PI, 0.0, -reach, std::max(options_.floor_z_mm, h - reach), -M_PI;
-  b.upper << M_PI, M_PI, M_PI, reach, reach, h + reach, M_PI;
+  b.lower.resize(decision_size());
+  b.upper.resize(decision_size());
+  b.lower.head<7>() << -M_PI, -M_PI, -M_PI, 0.0, -reach, std::max(options_.floor_z_mm, h - reach), -M_PI;
+  b.upper.head<7>() << M_PI, M_PI, M_PI, reach, reach, h + reach, M_PI;
+  b.lower.tail(k).setConstant(-options_.roll_bias_bound_rad_per_mm);
+  b.upper.tail(k).setConstant(options_.roll_bias_bound_rad_per_mm);
   return b;
 }
 
 Pose PlacementProblem::part_pose(const Decision& x) const {
+  check_decision(x, "placement");
   if (!x.allFinite()) throw InvalidInputError("placement: the decision vector holds NaN or inf");
   Pose T = Pose::Identity();
   T.linear() = rotation_of(x.head<3>());
@@ -88,7 +105,7 @@ Pose PlacementProblem::part_pose(const Decision& x) const {
 
 Decision PlacementProblem::decision_of(const Pose& T, double theta) const {
   const Eigen::AngleAxisd aa(T.linear());
-  Decision x;
+  Decision x = Decision::Zero(decision_size());
   x.head<3>() = aa.axis() * aa.angle();
   x.segment<3>(3) = T.linear() * centroid_ + T.translation();
   x[6] = theta;
@@ -118,7 +135,8 @@ CandidateResult PlacementProblem::evaluate_into(const Decision& x, const IkBranc
     r.message = "the placed curve goes " + std::to_string(depth) + " mm below the floor";
     return r;
   }
-  ToolRollResult tr = solver_.resolve(P, N, x[6], branch);
+  const Eigen::VectorXd bias = x.tail(options_.roll_bias_knots);
+  ToolRollResult tr = solver_.resolve(P, N, x[6], branch, bias.size() > 0 ? &bias : nullptr);
   r.limit_distance_rad = tr.min_limit_distance_rad;
   if (!tr.success) {
     r.failed_point = tr.failed_point;
@@ -178,6 +196,9 @@ std::vector<CandidateResult> PlacementProblem::evaluate_population(const Eigen::
                                                                    const std::vector<int>& branches,
                                                                    int threads) const {
   const Eigen::Index m = X.rows();
+  if (X.cols() != decision_size())
+    throw InvalidInputError("evaluate_population: candidates have " + std::to_string(X.cols()) + " columns, expected " +
+                            std::to_string(decision_size()));
   if (static_cast<Eigen::Index>(branches.size()) != m)
     throw InvalidInputError("evaluate_population: " + std::to_string(m) + " candidates but " +
                             std::to_string(branches.size()) + " branch indices");
@@ -222,9 +243,14 @@ std::vector<CandidateResult> PlacementProblem::evaluate_population(const Eigen::
 RefineResult PlacementProblem::refine(const Decision& x0, const IkBranch& branch, const SearchBox& box,
                                       int max_evaluations, const std::string& algorithm,
                                       const Decision& initial_step) const {
+  check_decision(x0, "refine: x0");
+  check_decision(initial_step, "refine: initial_step");
+  check_decision(box.lower, "refine: box lower");
+  check_decision(box.upper, "refine: box upper");
+  const int dim = static_cast<int>(decision_size());
   if (!x0.allFinite()) throw InvalidInputError("refine: x0 holds NaN or inf");
   if (max_evaluations < 1) throw InvalidInputError("refine: max_evaluations must be >= 1");
-  for (int i = 0; i < 7; ++i)
+  for (int i = 0; i < dim; ++i)
     if (!(box.lower[i] <= box.upper[i])) throw InvalidInputError("refine: box bound " + std::to_string(i) + " is inverted");
   if (!initial_step.allFinite() || (initial_step.array() <= 0).any())
     throw InvalidInputError("refine: initial_step must be finite and > 0");
@@ -233,7 +259,8 @@ RefineResult PlacementProblem::refine(const Decision& x0, const IkBranch& branch
   else if (algorithm == "cobyla") alg = nlopt::LN_COBYLA;
   else if (algorithm == "neldermead") alg = nlopt::LN_NELDERMEAD;
   else if (algorithm == "sbplx") alg = nlopt::LN_SBPLX;
-  else throw InvalidInputError("refine: unknown algorithm '" + algorithm + "' (bobyqa, cobyla, neldermead, sbplx)");
+  else if (algorithm == "minimax") alg = nlopt::LN_COBYLA;
+  else throw InvalidInputError("refine: unknown algorithm '" + algorithm + "' (bobyqa, cobyla, neldermead, sbplx, minimax)");
 
   RefineResult best;
   best.x = x0.cwiseMax(box.lower).cwiseMin(box.upper);
@@ -243,21 +270,25 @@ RefineResult PlacementProblem::refine(const Decision& x0, const IkBranch& branch
     best.stop_reason = "max evaluations";
     return best;
   }
+  if (algorithm == "minimax") {
+    refine_minimax(branch, box, max_evaluations, initial_step, best);
+    return best;
+  }
   struct Ctx {
     const PlacementProblem* self;
     IkBranch branch;
     RefineResult* best;
   } ctx{this, branch, &best};
-  nlopt::opt opt(alg, 7);
-  opt.set_lower_bounds(std::vector<double>(box.lower.data(), box.lower.data() + 7));
-  opt.set_upper_bounds(std::vector<double>(box.upper.data(), box.upper.data() + 7));
+  nlopt::opt opt(alg, static_cast<unsigned>(dim));
+  opt.set_lower_bounds(std::vector<double>(box.lower.data(), box.lower.data() + dim));
+  opt.set_upper_bounds(std::vector<double>(box.upper.data(), box.upper.data() + dim));
   opt.set_maxeval(max_evaluations - 1);
   opt.set_xtol_rel(1e-6);
-  opt.set_initial_step(std::vector<double>(initial_step.data(), initial_step.data() + 7));
+  opt.set_initial_step(std::vector<double>(initial_step.data(), initial_step.data() + dim));
   opt.set_min_objective(
-      [](unsigned, const double* xv, double*, void* data) -> double {
+      [](unsigned n, const double* xv, double*, void* data) -> double {
         Ctx* c = static_cast<Ctx*>(data);
-        const Decision x = Eigen::Map<const Decision>(xv);
+        const Decision x = Eigen::Map<const Decision>(xv, n);
         const double f = c->self->evaluate(x, c->branch).objective;
         ++c->best->evaluations;
         if (f < c->best->objective) {
@@ -267,7 +298,7 @@ RefineResult PlacementProblem::refine(const Decision& x0, const IkBranch& branch
         return f;
       },
       &ctx);
-  std::vector<double> xs(best.x.data(), best.x.data() + 7);
+  std::vector<double> xs(best.x.data(), best.x.data() + dim);
   double fval = 0;
   try {
     const nlopt::result res = opt.optimize(xs, fval);
@@ -287,6 +318,73 @@ RefineResult PlacementProblem::refine(const Decision& x0, const IkBranch& branch
     best.stop_reason = std::string("nlopt: ") + e.what();
   }
   return best;
+}
+
+void PlacementProblem::refine_minimax(const IkBranch& branch, const SearchBox& box, int max_evaluations,
+                                      const Decision& initial_step, RefineResult& best) const {
+  // Variables [x; t] with t in units of 100 mm/s; minimise -t subject to t - v_k(x) / 100 <= 0 for
+  // every station k.  A penalised candidate puts every v_k at -objective (< 0): all constraints violated.
+  const int dim = static_cast<int>(decision_size());
+  const double t0 = best.objective < 0 ? -best.objective / 100.0 : 0.0;
+  if (!(t0 > 0)) {
+    best.stop_reason = "start point infeasible (minimax needs a feasible start)";
+    return;
+  }
+  struct Ctx {
+    const PlacementProblem* self;
+    IkBranch branch;
+    RefineResult* best;
+    int dim;
+    Decision last_x;
+    Eigen::VectorXd last_v;  // v_k / 100 at last_x
+  } ctx{this, branch, &best, dim, Decision(), Eigen::VectorXd()};
+  const unsigned m = static_cast<unsigned>(size());
+  nlopt::opt opt(nlopt::LN_COBYLA, static_cast<unsigned>(dim + 1));
+  std::vector<double> lo(box.lower.data(), box.lower.data() + dim), hi(box.upper.data(), box.upper.data() + dim);
+  lo.push_back(0.0);
+  hi.push_back(HUGE_VAL);
+  opt.set_lower_bounds(lo);
+  opt.set_upper_bounds(hi);
+  opt.set_maxeval(std::max(1, max_evaluations - 1));
+  opt.set_xtol_rel(1e-6);
+  std::vector<double> step(initial_step.data(), initial_step.data() + dim);
+  step.push_back(0.01 * t0);
+  opt.set_initial_step(step);
+  opt.set_min_objective([](unsigned n, const double* v, double*, void*) -> double { return -v[n - 1]; }, nullptr);
+  opt.add_inequality_mconstraint(
+      [](unsigned mm, double* result, unsigned n, const double* v, double*, void* data) {
+        Ctx* c = static_cast<Ctx*>(data);
+        const Decision x = Eigen::Map<const Decision>(v, c->dim);
+        if (!(c->last_x.size() == x.size() && c->last_x == x)) {
+          CandidateDetail d;
+          d.result = c->self->evaluate_into(x, c->branch, &d);
+          ++c->best->evaluations;
+          if (d.result.objective < c->best->objective) {
+            c->best->objective = d.result.objective;
+            c->best->x = x;
+          }
+          c->last_x = x;
+          c->last_v = d.result.feasible ? Eigen::VectorXd(d.speed.speed_limit_mm_s / 100.0)
+                                        : Eigen::VectorXd::Constant(mm, -d.result.objective / 100.0);
+        }
+        for (unsigned k = 0; k < mm; ++k) result[k] = v[n - 1] - c->last_v[k];
+      },
+      &ctx, std::vector<double>(m, 1e-9));
+  std::vector<double> xs(best.x.data(), best.x.data() + dim);
+  xs.push_back(t0 * 0.999);
+  double fval = 0;
+  try {
+    const nlopt::result res = opt.optimize(xs, fval);
+    best.stop_reason = res == nlopt::MAXEVAL_REACHED ? "max evaluations"
+                       : res == nlopt::XTOL_REACHED  ? "x tolerance"
+                                                     : "nlopt result " + std::to_string(static_cast<int>(res));
+  } catch (const Error&) {
+    throw;
+  } catch (const nlopt::roundoff_limited&) {
+    best.stop_reason = "round-off limited";
+  } catch (const std::runtime_error& e) {
+    best.stop_reason = std::string("nlopt: ") + e.what();
+  }
 }
 
 }  // namespace curvetrack::redundancy

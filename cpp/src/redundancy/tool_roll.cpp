@@ -1,5 +1,6 @@
 #include "curvetrack/redundancy/tool_roll.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -52,6 +53,9 @@ void ToolRollOptions::validate() const {
     throw InvalidInputError("ToolRollOptions: limit_margin_rad must be finite and >= 0");
   if (!(singular_value_threshold >= 0) || !std::isfinite(singular_value_threshold))
     throw InvalidInputError("ToolRollOptions: singular_value_threshold must be finite and >= 0");
+  for (Eigen::Index j = 0; j < roll_bias_rad_per_mm.size(); ++j)
+    if (!std::isfinite(roll_bias_rad_per_mm[j]))
+      throw InvalidInputError("ToolRollOptions: roll_bias_rad_per_mm[" + std::to_string(j) + "] is not finite");
   if (max_iterations < 1 || max_iterations > 10000)
     throw InvalidInputError("ToolRollOptions: max_iterations must be in 1..10000");
   if (max_backtracks < 0 || max_backtracks > 60)
@@ -132,7 +136,7 @@ TrackFailure ToolRollSolver::classify(const Vector6d& q, const Eigen::Vector3d& 
 }
 
 ToolRollResult ToolRollSolver::solve(const Eigen::Ref<const Points3>& P, const Eigen::Ref<const Points3>& Nrm,
-                                     const Vector6d& q0) const {
+                                     const Vector6d& q0, const Eigen::VectorXd* roll_bias) const {
   check_curve(P, Nrm);
   check_finite(q0, "tool-roll resolution: initial joints");
   robot_.check_limits(q0, "tool-roll resolution: initial joints");
@@ -151,6 +155,28 @@ ToolRollResult ToolRollSolver::solve(const Eigen::Ref<const Points3>& P, const E
   Eigen::Matrix3d R, Rn;
   Jacobian6d J, Jnext;
   kin_.fk_jacobian(q, p, R, J);
+  // Roll bias per point (rad per mm) from the knots, by arc-length fraction.
+  const Eigen::VectorXd& bias = roll_bias ? *roll_bias : o.roll_bias_rad_per_mm;
+  if (roll_bias && !roll_bias->allFinite())
+    throw InvalidInputError("tool-roll resolution: the roll bias holds NaN or inf");
+  const Eigen::Index knots = bias.size();
+  Eigen::VectorXd bias_step;  // rad of extra roll on the way to point k
+  if (knots > 0) {
+    bias_step = Eigen::VectorXd::Zero(n);
+    Eigen::VectorXd s = Eigen::VectorXd::Zero(n);
+    for (Eigen::Index k = 1; k < n; ++k) s[k] = s[k - 1] + (P.row(k) - P.row(k - 1)).norm();
+    const double total = s[n - 1] > 0 ? s[n - 1] : 1.0;
+    for (Eigen::Index k = 1; k < n; ++k) {
+      double rate = bias[0];
+      if (knots > 1) {
+        const double u = std::clamp(s[k] / total, 0.0, 1.0) * static_cast<double>(knots - 1);
+        const Eigen::Index i = std::min<Eigen::Index>(static_cast<Eigen::Index>(u), knots - 2);
+        const double w = u - static_cast<double>(i);
+        rate = (1 - w) * bias[i] + w * bias[i + 1];
+      }
+      bias_step[k] = rate * (s[k] - s[k - 1]);
+    }
+  }
 
   auto fail = [&](Eigen::Index k, TrackFailure why, const std::string& detail) {
     res.success = false;
@@ -192,8 +218,19 @@ ToolRollResult ToolRollSolver::solve(const Eigen::Ref<const Points3>& P, const E
       // feasible so that the QP always has a solution.
       const Vector6d lower = ((lo.array() + o.limit_margin_rad) - q.array()).min(0.0).matrix();
       const Vector6d upper = ((hi.array() - o.limit_margin_rad) - q.array()).max(0.0).matrix();
-      const BoxQpResult qp = solve_box_qp_unchecked(H, f, lower, upper);
+      BoxQpResult qp = solve_box_qp_unchecked(H, f, lower, upper);
       ++res.iterations;
+      if (knots > 0 && it == 0 && k > 0 && bias_step[k] != 0) {
+        // Second solve with a roll row: the first step's roll (about the tool z) plus the bias.
+        Vector6d r;
+        for (int j = 0; j < 6; ++j) r[j] = J.block<3, 1>(3, j).dot(z);
+        const double target = r.dot(qp.x) + bias_step[k];
+        Matrix6d H2 = H;
+        H2.noalias() += wn2 * (r * r.transpose());
+        const Vector6d f2 = f - wn2 * target * r;
+        qp = solve_box_qp_unchecked(H2, f2, lower, upper);
+        ++res.iterations;
+      }
       // Of the joints held at a bound, report the one nearest its limit (others may be held only
       // because the QP wanted a large compensating step).
       bound_active = false;
@@ -273,7 +310,7 @@ Vector6d ToolRollSolver::initial_joints(const Eigen::Ref<const Points3>& P, cons
 }
 
 ToolRollResult ToolRollSolver::resolve(const Eigen::Ref<const Points3>& P, const Eigen::Ref<const Points3>& N,
-                                       double roll, const IkBranch& branch) const {
+                                       double roll, const IkBranch& branch, const Eigen::VectorXd* roll_bias) const {
   Vector6d q0;
   try {
     q0 = initial_joints(P, N, roll, branch);
@@ -286,7 +323,7 @@ ToolRollResult ToolRollSolver::resolve(const Eigen::Ref<const Points3>& P, const
     r.joints.resize(0, 6);
     return r;
   }
-  return solve(P, N, q0);
+  return solve(P, N, q0, roll_bias);
 }
 
 }  // namespace curvetrack::redundancy

@@ -6,7 +6,8 @@
 // with J_r = [[-[z]x J_w], [J_v]] (tool-z and position increments), nu = [n_d - z; p_d - p] and
 // W = diag(w_n, w_n, w_n, 1, 1, 1), solving this 6-variable box QP exactly (box_qp.hpp), then a
 // backtracking line search on q + alpha dq, until the position and normal errors are within
-// tolerance.  The roll follows from the minimum-joint-motion regularisation.
+// tolerance.  The roll follows from the minimum-joint-motion regularisation, plus an optional roll
+// bias along the curve (a second solve with a roll row on the first iteration at each point).
 #pragma once
 
 #include <memory>
@@ -37,6 +38,12 @@ struct ToolRollOptions {
   /// with the most velocity/acceleration headroom.  All ones = the plain minimum-norm step.
   Vector6d joint_weights = Vector6d::Ones();
   double normal_weight_mm = 100.0;     ///< w_n: weight of the normal rows (mm of position per rad)
+  /// Roll bias (rad per mm of arc), piecewise linear over the curve's arc-length fraction at these
+  /// knots (evenly spaced, first at the start and last at the end; one value = constant): at each
+  /// point the roll turns by the minimum-norm step's roll plus bias x arc step.  Empty = the plain
+  /// minimum-norm roll.  The placement search makes these decision variables: the minimum-norm
+  /// choice minimises joint motion locally, not the acceleration that bounds the speed.
+  Eigen::VectorXd roll_bias_rad_per_mm;
   int max_iterations = 30;             ///< per point
   int max_backtracks = 10;             ///< line-search halvings (alpha >= 2^-max_backtracks)
   double limit_margin_rad = 1e-7;      ///< the QP keeps q this far inside the joint range
@@ -77,8 +84,10 @@ class ToolRollSolver {
   /// Tracks positions/normals (N x 3, base frame, mm) from q0, which should put the TCP on the
   /// first point.  Never throws for unreachable input: the result names the failing point.
   /// Throws InvalidInputError for malformed input (sizes, NaN, zero normals, q0 outside limits).
+  /// `roll_bias` (rad per mm at evenly spaced knots, see ToolRollOptions::roll_bias_rad_per_mm)
+  /// overrides the options' bias when given.
   ToolRollResult solve(const Eigen::Ref<const Points3>& positions, const Eigen::Ref<const Points3>& normals,
-                       const Vector6d& q0) const;
+                       const Vector6d& q0, const Eigen::VectorXd* roll_bias = nullptr) const;
 
   /// IK at the first point with the tool x axis along the curve tangent rotated by `roll_rad`, on
   /// `branch` (joints nearest 0 on that branch).  Throws UnreachableError when that branch has none.
@@ -87,7 +96,7 @@ class ToolRollSolver {
 
   /// initial_joints + solve; an unreachable start is reported as failure at point 0 (no throw).
   ToolRollResult resolve(const Eigen::Ref<const Points3>& positions, const Eigen::Ref<const Points3>& normals,
-                         double roll_rad, const IkBranch& branch) const;
+                         double roll_rad, const IkBranch& branch, const Eigen::VectorXd* roll_bias = nullptr) const;
 
  private:
   RobotModel robot_;
