@@ -221,7 +221,8 @@ ToolRollResult ToolRollSolver::solve(const Eigen::Ref<const Points3>& P, const E
       BoxQpResult qp = solve_box_qp_unchecked(H, f, lower, upper);
       ++res.iterations;
       if (knots > 0 && it == 0 && k > 0 && bias_step[k] != 0) {
-        // Second solve with a roll row: the first step's roll (about the tool z) plus the bias.
+        // Second solve with a roll row, weighted as the normal rows: the first step's roll (about the
+        // tool z) plus the bias.
         Vector6d r;
         for (int j = 0; j < 6; ++j) r[j] = J.block<3, 1>(3, j).dot(z);
         const double target = r.dot(qp.x) + bias_step[k];
