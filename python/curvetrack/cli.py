@@ -59,9 +59,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     spec = _spec(args)
     part_pose = None
     if args.part_pose:
-        from .placement import part_pose_from_xyzwpr
-
-        part_pose = part_pose_from_xyzwpr(_numbers(args.part_pose, "--part-pose", "x,y,z (mm),w,p,r (deg)", count=6))
+        part_pose = _part_pose(args.part_pose)
         print(f"  part pose given (x,y,z,w,p,r = {args.part_pose}): searching the tool roll and IK branch only")
     print(f"  spec: max position error {spec.max_position_error_mm:g} mm, max normal error "
           f"{np.degrees(spec.max_normal_error_rad):g} deg, speed cv {100 * spec.max_speed_cv:g} %")
@@ -86,6 +84,13 @@ def _numbers(text: str, flag: str, expected: str, count: int | None = None) -> l
     if count is not None and len(values) != count:
         raise ValueError(f"{flag}: expected {count} values {expected}, got {len(values)}")
     return values
+
+
+def _part_pose(text: str):
+    """4x4 part pose of a --part-pose value x,y,z (mm),w,p,r (deg)."""
+    from .placement import part_pose_from_xyzwpr
+
+    return part_pose_from_xyzwpr(_numbers(text, "--part-pose", "x,y,z (mm),w,p,r (deg)", count=6))
 
 
 def _spec(args: argparse.Namespace):
@@ -176,7 +181,6 @@ def _cmd_check(args: argparse.Namespace) -> int:
     from .curves import builtin_curve, read_curve
     from .metrics import format_summary
     from .pipeline import check_program
-    from .placement import part_pose_from_xyzwpr
     from .programs import load_program
     from .robots import load_robot
 
@@ -196,7 +200,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
         if pose.shape != (4, 4):
             raise ValueError(f"--report {path}: placement part_pose is not a 4x4 matrix")
     if args.part_pose:
-        pose = part_pose_from_xyzwpr(_numbers(args.part_pose, "--part-pose", "x,y,z (mm),w,p,r (deg)", count=6))
+        pose = _part_pose(args.part_pose)
     if not curve_name:
         raise ValueError("check: give the desired curve (--curve) or the job report that names it (--report)")
     curve = builtin_curve(curve_name) if curve_name in _builtin_names() else read_curve(curve_name)

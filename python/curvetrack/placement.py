@@ -20,6 +20,7 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 from scipy.optimize import differential_evolution, minimize_scalar
+from scipy.spatial.transform import Rotation
 
 from . import _core
 from ._core import redundancy as _r
@@ -361,13 +362,8 @@ def part_pose_from_xyzwpr(values: Sequence[float]) -> np.ndarray:
     v = np.asarray(values, dtype=float).ravel()
     if v.shape != (6,) or not np.all(np.isfinite(v)):
         raise _core.InvalidInputError(f"part pose: expected 6 finite numbers x,y,z (mm), w,p,r (deg), got {list(v)}")
-    w, p, r = np.radians(v[3:])
-    cx, sx, cy, sy, cz, sz = np.cos(w), np.sin(w), np.cos(p), np.sin(p), np.cos(r), np.sin(r)
-    Rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-    Ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
-    Rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
     T = np.eye(4)
-    T[:3, :3] = Rz @ Ry @ Rx
+    T[:3, :3] = Rotation.from_euler("xyz", v[3:], degrees=True).as_matrix()  # lower case: fixed axes
     T[:3, 3] = v[:3]
     return T
 
@@ -395,8 +391,9 @@ def fixed_pose_placement(robot: _core.RobotModel, curve, part_pose: np.ndarray, 
         robot, tool, curve, runout_mm, search_points, limit_margin_rad, wrist_margin_rad, tool_roll, branches,
         "fixed_pose_placement")
     thetas = np.linspace(-np.pi, np.pi, int(roll_samples), endpoint=False)
-    X = np.array([problem.decision_of(T, th) for th in thetas for _ in branch_list])
-    B = [b for _ in thetas for b in branch_list]
+    X = np.tile(problem.decision_of(T, 0.0), (len(thetas) * len(branch_list), 1))
+    X[:, 6] = np.repeat(thetas, len(branch_list))
+    B = branch_list * len(thetas)
     out = problem.evaluate_population(np.ascontiguousarray(X), B, threads)
     k = int(np.argmin(out["objective"]))
     if out["objective"][k] > 0:
