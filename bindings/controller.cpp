@@ -32,6 +32,7 @@ void init_controller(py::module_& m) {
       .def_readwrite("rest_ramp_extra_s", &ControllerProfile::rest_ramp_extra_s)
       .def_readwrite("max_mean_acceleration_mm_s2", &ControllerProfile::max_mean_acceleration_mm_s2)
       .def_readwrite("max_normal_acceleration_mm_s2", &ControllerProfile::max_normal_acceleration_mm_s2)
+      .def_readwrite("corner_min_time_s", &ControllerProfile::corner_min_time_s)
       .def_readwrite("fine_pass_speed_fraction", &ControllerProfile::fine_pass_speed_fraction)
       .def_readwrite("fine_pass_speed_min_mm_s", &ControllerProfile::fine_pass_speed_min_mm_s)
       .def_readwrite("joint_velocity_scale", &ControllerProfile::joint_velocity_scale)
@@ -44,6 +45,8 @@ void init_controller(py::module_& m) {
       .def_readwrite("cnt_speed_exponent", &ControllerProfile::cnt_speed_exponent)
       .def_readwrite("servo_model", &ControllerProfile::servo_model)
       .def_readwrite("servo_compliance_s2", &ControllerProfile::servo_compliance_s2)
+      .def_readwrite("servo_tangential_compliance_s2", &ControllerProfile::servo_tangential_compliance_s2,
+                     "None: one compliance for the whole joint acceleration")
       .def_readwrite("servo_delay_s", &ControllerProfile::servo_delay_s)
       .def_readwrite("servo_natural_frequency_rad_s", &ControllerProfile::servo_natural_frequency_rad_s)
       .def_readwrite("servo_damping", &ControllerProfile::servo_damping)

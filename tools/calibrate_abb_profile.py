@@ -2,6 +2,7 @@
 """Fits the ABB controller profile (robots/abb_irb6640_180_255/controller.yaml) on recordings.
 
     python tools/calibrate_abb_profile.py --data ../shared/rsdata [--evals 150] [--write]
+    python tools/calibrate_abb_profile.py --data ../shared/rsdata --servo-split-only [--split-evals 600] [--write]
 
 Only the recordings in --data are used (the shared RobotStudio logs, ../shared/rsdata).  Steps:
  1. log clock: median plateau TCP speed / programmed speed over the v50..v1000 runs -> log_clock_factor;
@@ -16,6 +17,13 @@ Only the recordings in --data are used (the shared RobotStudio logs, ../shared/r
     + (v300, v500) median |max error emulated - recorded| / 0.1 mm, on all runs at v300..vmax (every
     zone);
  4. Nelder-Mead over the ramp parameters and a scale per joint of the C_j, the rest held.
+ 5. (--servo-split-only, on the profile as written by steps 1-4) the compliance split in two:
+    servo.compliance_s2 for the joint path's curvature at speed, q''(s) s'^2, and
+    servo.tangential_compliance_s2 for the path acceleration, q'(s) s''.
+    Nelder-Mead over a log-scale per joint of each (12), from the profile's values, on the servo terms
+    of the objective (mean path mismatch and, at v300/v500, the max-error difference; the servo does
+    not move the cycle time).  Straight-line plateaus bow with the first, ramps and stops (the overshoot
+    at the final target that sets the max error) with the second.
 The net delay (0.022 s) does not change any metric measured from the motion start and is not fitted.
 Prints the fitted values (and with --write updates the yaml in place).  Needs the staged curvetrack
 package on PYTHONPATH and bench/fidelity.py (imported from the repository).
@@ -180,6 +188,48 @@ def joint_fit(ctxs, c0: np.ndarray, evals: int) -> dict:
                 max_normal_acceleration_mm_s2=float(1000.0 * x[6]), joint_acceleration_scale=float(x[7]))
 
 
+def servo_split_fit(ctxs, evals: int, start: np.ndarray | None = None) -> dict:
+    speeds = ("v300", "v500", "v1000", "v1500", "vmax")
+    runs = [(ctx, row) for ctx in ctxs for row in F.read_index(ctx.dir) if row["speed"] in speeds]
+    p0 = ctxs[0].profile
+    # Copies: the profile's arrays are views into the profile, which apply() overwrites.
+    c0 = np.array(p0.servo_compliance_s2, dtype=float)
+    t0 = np.array(p0.servo_tangential_compliance_s2 if p0.servo_tangential_compliance_s2 is not None else c0, dtype=float)
+    if start is not None:  # both parts from one given compliance (e.g. step 4's, for a held-out check)
+        c0, t0 = np.array(start, dtype=float), np.array(start, dtype=float)
+
+    def apply(x):
+        for ctx in ctxs:
+            ctx.profile.servo_compliance_s2 = c0 * np.exp(x[:6])
+            ctx.profile.servo_tangential_compliance_s2 = t0 * np.exp(x[6:])
+            ctx.controller = core.Controller(ctx.robot, ctx.tool, ctx.profile)
+
+    def servo_score(groups: dict) -> float:
+        f = 0.0
+        for sp, rr in groups.items():
+            f += np.median([r["mm_mean"] for r in rr]) / (0.05 if sp in ("v300", "v500") else 0.15)
+            if sp in ("v300", "v500"):
+                f += np.median([abs(r["err_emu"] - r["err_rec"]) for r in rr]) / 0.1
+        return f
+
+    best = [np.inf]
+
+    def objective(x):
+        apply(x)
+        f = servo_score(run_groups(ctxs, runs))
+        if f < best[0]:
+            best[0] = f
+            print(f"  step 5: {f:.3f}", flush=True)
+        return f
+
+    x0 = np.zeros(12)
+    res = minimize(objective, x0, method="Nelder-Mead",
+                   options=dict(maxfev=evals, xatol=1e-3, fatol=1e-3, initial_simplex=np.vstack([x0] + [x0 + 0.3 * np.eye(12)[i] for i in range(12)])))
+    print(f"step 5 (compliance split): objective {res.fun:.3f} after {res.nfev} evaluations")
+    return dict(compliance_s2=[float(v) for v in c0 * np.exp(res.x[:6])],
+                tangential_compliance_s2=[float(v) for v in t0 * np.exp(res.x[6:])])
+
+
 def write_yaml(values: dict) -> None:
     text = YAML.read_text()
     for key, val in values.items():
@@ -200,25 +250,35 @@ def main() -> int:
     ap.add_argument("--data", type=Path, default=ROOT.parent / "shared" / "rsdata")
     ap.add_argument("--evals", type=int, default=150)
     ap.add_argument("--write", action="store_true")
+    ap.add_argument("--servo-split-only", action="store_true", help="only step 5, on the profile as it is")
+    ap.add_argument("--split-evals", type=int, default=600)
+    ap.add_argument("--start-compliance", default="", help="6 comma-separated C_j (s^2) to start both parts from")
+    ap.add_argument("--exclude", default="", help="comma-separated case names left out of the fit (to check it on them)")
     args = ap.parse_args()
-    cases = sorted(d for d in args.data.iterdir() if (d / "program.json").exists())
+    left_out = {c for c in args.exclude.split(",") if c}
+    cases = sorted(d for d in args.data.iterdir() if (d / "program.json").exists() and d.name not in left_out)
     ctxs = [F.CaseContext(c) for c in cases]
-    clock = clock_factor(ctxs)
-    print(f"log_clock_factor: {clock:.4f}")
-    for ctx in ctxs:
-        ctx.profile.log_clock_factor = clock
-        ctx.controller = core.Controller(ctx.robot, ctx.tool, ctx.profile)
-    c0 = servo_regression(ctxs)
-    print("servo compliance C_j (regression, s^2):", c0)
-    values = joint_fit(ctxs, c0, args.evals)
-    values["log_clock_factor"] = clock
+    if args.servo_split_only:
+        start = np.array([float(v) for v in args.start_compliance.split(",")]) if args.start_compliance else None
+        if start is not None and start.shape != (6,):
+            raise SystemExit("--start-compliance needs 6 numbers")
+        values = servo_split_fit(ctxs, args.split_evals, start)
+    else:
+        clock = clock_factor(ctxs)
+        print(f"log_clock_factor: {clock:.4f}")
+        for ctx in ctxs:
+            ctx.profile.log_clock_factor = clock
+            ctx.controller = core.Controller(ctx.robot, ctx.tool, ctx.profile)
+        c0 = servo_regression(ctxs)
+        print("servo compliance C_j (regression, s^2):", c0)
+        values = joint_fit(ctxs, c0, args.evals)
+        values["log_clock_factor"] = clock
     for k, v in values.items():
         print(f"  {k}: {v}")
     if args.write:
         write_yaml(values)
         print(f"written to {YAML}")
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())

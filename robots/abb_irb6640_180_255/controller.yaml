@@ -31,16 +31,21 @@ blend:
   start_factor: 1.02                   # measured: the corner path starts 1.02 x zone before the waypoint
   linear_weight: 0.4                   # measured: w(s) = 0.4 s + 0.6 (3 s^2 - 2 s^3)
   zone_segment_fraction: 0.5           # RAPID: zone at most half of the adjacent segment
+  corner_min_time_s: 0.0026            # measured: z1 corners (2.04 mm of corner path) between collinear
+                                       # MoveL cap the speed at 670-860 mm/s (v1000..vmax): 2.04 / 0.0026 = 785
   circle_path_frame: false             # RobotStudio runs: ObjectFrame (PathFrame on the real robot)
 servo:
   # Deflection model: logged joints = reference + C_j x (joint acceleration of the reference through a
-  # second-order filter, its group delay compensated), then a net delay.  C_j: least squares of the
-  # recorded path deviation (perpendicular to the kinematic emulation) on J_j r''_j over 75 k samples at
-  # v500..v1500 (step 2: 4.84e-4 3.23e-4 1.56e-4 9.48e-5 5.30e-5 3.73e-4 s^2) x a common scale (step 3)
-  # x a scale per joint (step 4); the filter (natural frequency, damping) from step 3; the delay does
-  # not change the metrics.
+  # second-order filter, its group delay compensated), then a net delay.  The acceleration is split in
+  # its path-acceleration part q'(s) s'' (tangential_compliance_s2) and the rest, q''(s) s'^2, the joint
+  # path's curvature at speed (compliance_s2).  First C_j: least squares of the recorded path deviation
+  # (perpendicular to the kinematic emulation) on J_j r''_j over 75 k samples at v500..v1500 (step 2)
+  # x a common scale (step 3) x a scale per joint (step 4); then both split from it by Nelder-Mead
+  # (step 5: mean path mismatch and the v300/v500 max-error prediction, 199 runs at v300..vmax); the
+  # filter (natural frequency, damping) from step 3; the delay does not change the metrics.
   model: deflection
-  compliance_s2: [0.0005445, 0.0003609, 0.0001734, 0.0001057, 7.094e-05, 0.0004037]
+  compliance_s2: [0.0003882, 0.0003283, 0.0002005, 0.0001224, 0.0001588, 0.0005681]
+  tangential_compliance_s2: [0.0005216, 0.0003601, 0.0001682, 7.519e-05, 7.492e-05, 0.0003813]
   natural_frequency_rad_s: [164.3, 164.3, 164.3, 164.3, 164.3, 164.3]
   damping: 1.16
   delay_s: 0.022
@@ -50,5 +55,6 @@ fitted: >-
   J_j r''_j; ramp_time_s, ramp_time_per_speed_s, brake_time_factor, a common compliance scale, the
   acceleration filter, max_normal_acceleration_mm_s2 and joint_acceleration_scale by Nelder-Mead on
   median path mismatch, cycle-time error and (v300, v500) max-error prediction (runs fine, z1..z500 at
-  v300..vmax, 199 runs).  Geometry constants (start_factor, linear_weight, accelerations caps)
-  measured on the logs (rsdata README and docs/emulator_model.md).
+  v300..vmax, 199 runs); the compliance split in curvature and path-acceleration parts by Nelder-Mead
+  on its servo terms (--servo-split-only, same runs).  Geometry constants (start_factor, linear_weight,
+  corner_min_time_s, acceleration caps) measured on the logs (rsdata README and docs/emulator_model.md).

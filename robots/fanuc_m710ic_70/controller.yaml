@@ -30,8 +30,9 @@ blend:
   zone_segment_fraction: 0.5
   circle_path_frame: false
 servo:
-  # The ABB fitted deflection model (same class of arm: joint deflection = C_j x filtered joint
-  # acceleration) with a 10 ms delay; no FANUC data.
+  # The ABB fitted deflection model with one compliance for the whole joint acceleration (its step-4
+  # fit; same class of arm: joint deflection = C_j x filtered joint acceleration) and a 10 ms delay; no
+  # FANUC data, so the ABB's split in curvature and path-acceleration parts is not carried over.
   model: deflection
   compliance_s2: [0.0005445, 0.0003609, 0.0001734, 0.0001057, 7.094e-05, 0.0004037]
   natural_frequency_rad_s: 164.3

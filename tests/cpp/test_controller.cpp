@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "curvetrack/controller/controller.hpp"
+#include "curvetrack/controller/servo.hpp"
 #include "curvetrack/error.hpp"
 #include "curvetrack/kinematics.hpp"
 #include "curvetrack/program.hpp"
@@ -416,6 +417,7 @@ ControllerProfile deflection_profile(const RobotModel& r, double w_rad_s) {
   ControllerProfile prof = ControllerProfile::for_robot(r);
   prof.servo_model = ServoModel::Deflection;
   prof.servo_compliance_s2 << 4e-4, 3e-4, 1.5e-4, 1e-4, 5e-5, 3e-4;
+  prof.servo_tangential_compliance_s2.reset();  // one compliance for the whole acceleration
   prof.servo_natural_frequency_rad_s.setConstant(w_rad_s);
   prof.servo_damping.setConstant(0.9);
   prof.servo_delay_s.setZero();
@@ -580,4 +582,85 @@ TEST(Controller, RampsFromRestLastLongerByTheProfileExtra) {
   const double T1000 = prof.ramp_time_s + prof.ramp_time_per_speed_s * 1.0;
   EXPECT_NEAR(start_ramp(0.0), T1000, 0.01);
   EXPECT_NEAR(start_ramp(0.05), T1000 + 0.05, 0.01);
+}
+
+TEST(Controller, SmallZonesCapTheCornerSpeedByTheCornerTime) {
+  // Collinear MoveL at v1500: a z1 corner (2.04 mm of corner path) may not be passed in less than
+  // corner_min_time_s, a z10 corner is long enough not to slow down.
+  const RobotModel r = abb();
+  ControllerProfile prof = ControllerProfile::for_robot(r);
+  prof.log_clock_factor = 1.0;
+  prof.corner_min_time_s = 0.0026;
+  const Controller ctl(r, r.tool("paint_gun").flange_T_tcp, prof);
+  auto slowest_mid_path = [&](const char* zone) {
+    const Program p = line_program(r, home(), {{0, 400, 0}, {0, 400, 0}}, abb_speed("v1500"), abb_zone(zone));
+    const EmulationResult res = ctl.run(p, kinematic());
+    const Eigen::Vector3d w = res.tcp_position.row(0).transpose() + Eigen::Vector3d(0, 400, 0);
+    double v = 1e9;
+    for (Eigen::Index k = 0; k < res.tcp_position.rows(); ++k)
+      if ((res.tcp_position.row(k).transpose() - w).norm() < 30.0) v = std::min(v, res.tcp_speed_mm_s[k]);
+    return v;
+  };
+  const double cap = 2.0 * 1.02 * 1.0 / 0.0026;  // 785 mm/s
+  EXPECT_NEAR(slowest_mid_path("z1"), cap, 0.03 * cap);
+  EXPECT_GT(slowest_mid_path("z10"), 1450.0);
+  prof.corner_min_time_s = 0.0;
+  const Controller free(r, r.tool("paint_gun").flange_T_tcp, prof);
+  const Program p = line_program(r, home(), {{0, 400, 0}, {0, 400, 0}}, abb_speed("v1500"), abb_zone("z1"));
+  const EmulationResult res = free.run(p, kinematic());
+    double v = 1e9;
+  for (std::size_t k = res.tcp_speed_mm_s.size() / 3; k < 2 * res.tcp_speed_mm_s.size() / 3; ++k) v = std::min(v, res.tcp_speed_mm_s[k]);
+  EXPECT_GT(v, 1450.0);  // without the corner time the collinear corner is not slowed
+  prof.corner_min_time_s = -1.0;
+  EXPECT_THROW(prof.check(), InvalidInputError);
+}
+
+TEST(Controller, TangentialComplianceDeflectsOnlyWhereThePathSpeedChanges) {
+  const RobotModel r = abb();
+  ControllerProfile prof = deflection_profile(r, 0.0);  // unfiltered: the deflection is C a sample by sample
+  const Program p = line_program(r, home(), {{0, 800, 0}}, abb_speed("v500"), abb_zone("fine"));
+  EmulationOptions o;
+  o.tcp = true;
+  auto run = [&](const ControllerProfile& pr) { return Controller(r, r.tool("paint_gun").flange_T_tcp, pr).run(p, o); };
+  const EmulationResult one = run(prof);
+  // The same compliance for both parts is the single-compliance model.
+  prof.servo_tangential_compliance_s2 = prof.servo_compliance_s2;
+  const EmulationResult same = run(prof);
+  ASSERT_EQ(one.q.rows(), same.q.rows());
+  EXPECT_LT((one.q - same.q).cwiseAbs().maxCoeff(), 1e-12);
+  // Only the tangential part: no deflection on the plateau (constant speed), some in the ramps.
+  const Vector6d c = prof.servo_compliance_s2;
+  prof.servo_compliance_s2.setZero();
+  prof.servo_tangential_compliance_s2 = c;
+  const EmulationResult tang = run(prof);
+  double plateau = 0.0, ramps = 0.0;
+  for (Eigen::Index k = 0; k < tang.q.rows(); ++k) {
+    const double d = (tang.q.row(k) - tang.q_reference.row(k)).cwiseAbs().maxCoeff();
+    const bool middle = 4 * k > tang.q.rows() && 4 * k < 3 * tang.q.rows();  // 1.6 s at v500, ramps ~0.15 s
+    double& slot = middle ? plateau : ramps;
+    slot = std::max(slot, d);
+  }
+  EXPECT_LT(plateau, 1e-4 * ramps);
+  EXPECT_GT(ramps, 1e-5);
+  // Only the curvature part: the plateau bows as with the single compliance.
+  prof.servo_compliance_s2 = c;
+  prof.servo_tangential_compliance_s2 = Vector6d::Zero();
+  const EmulationResult curv = run(prof);
+  const Eigen::Index mid = curv.q.rows() / 2;
+  const Vector6d bow = (one.q.row(mid) - one.q_reference.row(mid)).transpose();
+  const Vector6d bow_curv = (curv.q.row(mid) - curv.q_reference.row(mid)).transpose();
+  EXPECT_GT(bow.cwiseAbs().maxCoeff(), 1e-8);
+  EXPECT_LT((bow_curv - bow).cwiseAbs().maxCoeff(), 0.01 * bow.cwiseAbs().maxCoeff());
+  // Bad values and inputs are named.
+  prof.servo_tangential_compliance_s2 = Vector6d::Constant(-1e-4);
+  try {
+    prof.check();
+    FAIL() << "a negative tangential compliance passed the check";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("tangential_compliance_s2"), std::string::npos);
+  }
+  ServoResponse sv = ServoResponse::of(deflection_profile(r, 0.0));
+  sv.tangential_compliance_s2 = Vector6d::Zero();
+  long offset = 0;
+  EXPECT_THROW(track_reference(std::vector<Vector6d>(5, home()), {}, 0.004, sv, 1e-6, offset), InvalidInputError);
 }

@@ -156,3 +156,38 @@ def test_profile_servo_model_and_ramp_law_are_exposed(abb):
         bad = core.ControllerProfile.for_robot(abb)
         bad.servo_compliance_s2 = np.full(6, -1.0)
         bad.check()
+
+
+def test_tangential_compliance_and_corner_time_are_profile_parameters(abb):
+    prof = core.ControllerProfile.for_robot(abb)
+    # The shipped ABB profile splits the compliance and caps small-zone corners.
+    assert prof.servo_tangential_compliance_s2 is not None
+    assert np.all(np.asarray(prof.servo_tangential_compliance_s2) > 0)
+    assert prof.corner_min_time_s > 0
+    # Unset, one compliance takes the whole acceleration; equal to it, nothing changes.
+    prog, _ = line_program(abb, Q0, [(0, 300, 0), (0, 200, -100)], core.abb_speed("v1000"), core.abb_zone("z10"))
+    tool = core.program_tool(abb, prog)
+    one = core.ControllerProfile.for_robot(abb)
+    one.servo_tangential_compliance_s2 = None
+    same = core.ControllerProfile.for_robot(abb)
+    same.servo_tangential_compliance_s2 = np.asarray(same.servo_compliance_s2)
+    qa = np.asarray(core.Controller(abb, tool, one).run(prog).q)
+    qb = np.asarray(core.Controller(abb, tool, same).run(prog).q)
+    assert qa.shape == qb.shape and np.abs(qa - qb).max() < 1e-12
+    with pytest.raises(ValueError, match="tangential_compliance_s2"):
+        bad = core.ControllerProfile.for_robot(abb)
+        bad.servo_tangential_compliance_s2 = np.full(6, 0.5)
+        bad.check()
+    with pytest.raises(ValueError, match="corner_min_time_s"):
+        bad = core.ControllerProfile.for_robot(abb)
+        bad.corner_min_time_s = float("nan")
+        bad.check()
+
+
+def test_profile_file_with_a_bad_tangential_compliance_is_named(tmp_path):
+    src = REPO / "robots" / "abb_irb6640_180_255" / "controller.yaml"
+    text = src.read_text()
+    bad = tmp_path / "controller.yaml"
+    bad.write_text(text.replace("tangential_compliance_s2: [", "tangential_compliance_s2: [1, 2, "))
+    with pytest.raises(Exception, match="tangential_compliance_s2"):
+        core.ControllerProfile.load(str(bad))

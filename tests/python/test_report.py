@@ -52,7 +52,10 @@ def test_run_writes_programs_and_a_report_that_agree(tmp_path, capsys):
     prog, rep = str(out / "my-part_adjusted_program.json"), str(out / "my-part_report.json")
     assert cli.main(["check", prog, "--report", rep, *spec]) == 0
     text = capsys.readouterr().out
-    assert "tracking: PASSED" in text and "placed by the part pose" in text and "warning" not in text
+    assert "tracking: PASSED" in text and "placed by the part pose" in text
+    # Warnings at most that short moves with small corners do not reach the programmed speed (the corner
+    # time of the ABB profile): nothing about the configuration, singularities or the targets.
+    assert all("speed_limited" in line for line in text.splitlines() if "warning" in line)
     assert f"max position error {ours['tracking']['max_position_error_mm']:.4f} mm (limit 0.45)" in text
     log = tmp_path / "fast.csv"
     assert cli.main(["check", prog, "--report", rep, "--speed", str(2 * ours["speed_mm_s"]), "--log", str(log), *spec]) == 1

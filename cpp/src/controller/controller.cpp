@@ -94,8 +94,10 @@ EmulationResult Controller::run(const Program& program, const EmulationOptions& 
   // 3. Reference on the log grid (controller time k * dt_ctrl), then the servo tracking model.
   const long n_ref = static_cast<long>(std::ceil(law.duration() / dt_ctrl - 1e-12));
   std::vector<Vector6d> qr;
+  std::vector<double> sr;
   std::vector<int> prims;
   qr.reserve(n_ref + 1);
+  sr.reserve(n_ref + 1);
   prims.reserve(n_ref + 1);
   Vector6d qref = start;
   for (long k = 0; k <= n_ref; ++k) {
@@ -106,12 +108,13 @@ EmulationResult Controller::run(const Program& program, const EmulationOptions& 
     if (k == 0) law.reference(0.0, &prm);
     if (!qref.allFinite()) throw Error("controller: the reference joints became non-finite (internal error)");
     qr.push_back(qref);
+    sr.push_back(s);
     prims.push_back(prm);
   }
   std::vector<Vector6d> qs = qr;
   if (opt.dynamics) {
     long offset = 0;
-    qs = track_reference(qr, dt_ctrl, ServoResponse::of(profile_), opt.settle_position_tol_rad, offset);
+    qs = track_reference(qr, sr, dt_ctrl, ServoResponse::of(profile_), opt.settle_position_tol_rad, offset);
     // Re-index the reference and primitive to the output grid (sample i = reference time i - offset).
     std::vector<Vector6d> qr2(qs.size());
     std::vector<int> pr2(qs.size());

@@ -468,6 +468,8 @@ Path::Path(const PoeKinematics& kin, const ControllerProfile& profile, const Vec
       }
       s += sp.node_s.back();
       sp.s1 = s;
+      if (profile.corner_min_time_s > 0)
+        corner_caps_.push_back({0.5 * (sp.s0 + sp.s1), (sp.s1 - sp.s0) / profile.corner_min_time_s});
       spans_.push_back(sp);
     }
   }

@@ -76,6 +76,7 @@ void ControllerProfile::check() const {
   positive(joint_velocity_scale, "joint_velocity_scale");
   positive(joint_acceleration_scale, "joint_acceleration_scale");
   positive(blend_start_factor, "blend_start_factor");
+  nonneg(corner_min_time_s, "corner_min_time_s");
   if (!(zone_segment_fraction > 0 && zone_segment_fraction <= 0.5))
     throw InvalidInputError("controller profile: zone_segment_fraction must be in (0, 0.5]");
   nonneg(cnt_blend_time_s, "cnt_blend_time_s");
@@ -83,6 +84,9 @@ void ControllerProfile::check() const {
   for (int j = 0; j < 6; ++j) {
     if (!(servo_compliance_s2[j] >= 0 && servo_compliance_s2[j] <= 0.1))
       throw InvalidInputError("controller profile: servo.compliance_s2 must be in [0, 0.1] s^2");
+    if (servo_tangential_compliance_s2 &&
+        !((*servo_tangential_compliance_s2)[j] >= 0 && (*servo_tangential_compliance_s2)[j] <= 0.1))
+      throw InvalidInputError("controller profile: servo.tangential_compliance_s2 must be in [0, 0.1] s^2");
     if (!(servo_delay_s[j] >= 0 && servo_delay_s[j] <= 1.0))
       throw InvalidInputError("controller profile: servo.delay_s must be in [0, 1] s");
     if (!(servo_natural_frequency_rad_s[j] >= 0 && servo_natural_frequency_rad_s[j] <= 2000.0))
@@ -143,6 +147,7 @@ ControllerProfile ControllerProfile::load(const std::string& file) {
   const YAML::Node bl = section("blend");
   p.blend_start_factor = number(bl, "start_factor", p.blend_start_factor, file, "blend");
   p.blend_linear_weight = number(bl, "linear_weight", p.blend_linear_weight, file, "blend");
+  p.corner_min_time_s = number(bl, "corner_min_time_s", p.corner_min_time_s, file, "blend");
   p.zone_segment_fraction = number(bl, "zone_segment_fraction", p.zone_segment_fraction, file, "blend");
   if (bl["circle_path_frame"]) p.circle_path_frame = bl["circle_path_frame"].as<bool>();
   p.cnt_blend_time_s = number(bl, "cnt_blend_time_s", p.cnt_blend_time_s, file, "blend");
@@ -155,6 +160,8 @@ ControllerProfile ControllerProfile::load(const std::string& file) {
     else throw RobotModelError(file + ": servo.model must be 'lowpass' or 'deflection', not '" + m + "'");
   }
   p.servo_compliance_s2 = vector6(sv, "compliance_s2", p.servo_compliance_s2, file, "servo");
+  if (sv["tangential_compliance_s2"])
+    p.servo_tangential_compliance_s2 = vector6(sv, "tangential_compliance_s2", p.servo_compliance_s2, file, "servo");
   p.servo_natural_frequency_rad_s = vector6(sv, "natural_frequency_rad_s", p.servo_natural_frequency_rad_s, file, "servo");
   p.servo_damping = vector6(sv, "damping", p.servo_damping, file, "servo");
   p.servo_delay_s = vector6(sv, "delay_s", p.servo_delay_s, file, "servo");

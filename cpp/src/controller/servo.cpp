@@ -3,12 +3,15 @@
 #include <algorithm>
 #include <cmath>
 
+#include "curvetrack/error.hpp"
+
 namespace curvetrack::controller {
 
 ServoResponse ServoResponse::of(const ControllerProfile& p) {
   ServoResponse s;
   s.model = p.servo_model;
   s.compliance_s2 = p.servo_compliance_s2;
+  s.tangential_compliance_s2 = p.servo_tangential_compliance_s2;
   s.natural_frequency_rad_s = p.servo_natural_frequency_rad_s;
   s.damping = p.servo_damping;
   s.delay_s = p.servo_delay_s;
@@ -76,8 +79,8 @@ struct SecondOrderStep {
 
 }  // namespace
 
-std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, double dt, const ServoResponse& sv,
-                                      double tol, long& offset) {
+std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const std::vector<double>& s_in, double dt,
+                                      const ServoResponse& sv, double tol, long& offset) {
   offset = 0;
   if (r_in.empty()) return {};
   const bool deflection = sv.model == ServoModel::Deflection;
@@ -100,10 +103,25 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, double 
   // Filtered signal over [0, n - 1 + extra]; extra covers the read-ahead and the settling.  LowPass
   // filters the reference itself; Deflection filters the reference's joint acceleration (centred
   // second differences on the sample grid), whose response then scales the deflection.
+  // The Deflection input is the deflection itself, C a (the filter is linear): with a tangential
+  // compliance, C a + (C_t - C) q' s'' with q' = dq/ds and s'' from the arc length samples.
+  const bool split = deflection && sv.tangential_compliance_s2.has_value();
+  if (split && s_in.size() != r_in.size())
+    throw InvalidInputError("servo: a tangential compliance needs one arc length sample per reference sample");
   std::vector<Vector6d> in;
   if (deflection) {
     in.assign(n, Vector6d::Zero());
-    for (long k = 1; k + 1 < n; ++k) in[k] = (r[k + 1] - 2.0 * r[k] + r[k - 1]) / (dt * dt);
+    const Vector6d dc = split ? Vector6d(*sv.tangential_compliance_s2 - sv.compliance_s2) : Vector6d::Zero();
+    auto s_at = [&](long k) { return k < pad ? 0.0 : s_in[k - pad]; };
+    for (long k = 1; k + 1 < n; ++k) {
+      const Vector6d a = (r[k + 1] - 2.0 * r[k] + r[k - 1]) / (dt * dt);
+      in[k] = sv.compliance_s2.cwiseProduct(a);
+      if (!split) continue;
+      const double ds = s_at(k + 1) - s_at(k - 1);
+      // At rest (no arc length to differentiate over) all of the acceleration speeds the path up.
+      const Vector6d tangential = ds > 1e-9 ? Vector6d((r[k + 1] - r[k - 1]) / ds * ((s_at(k + 1) - 2.0 * s_at(k) + s_at(k - 1)) / (dt * dt))) : a;
+      in[k] += dc.cwiseProduct(tangential);
+    }
   }
   const std::vector<Vector6d>& u = deflection ? in : r;
   std::vector<SecondOrderStep> steps;
@@ -118,7 +136,7 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, double 
   long settled_at = -1;
   const long back_cover = static_cast<long>(std::ceil(std::max(0.0, -lead.minCoeff()))) + 1;
   // Settled: LowPass output within tol of the end; Deflection: deflection below tol / 10.
-  const Vector6d settle = deflection ? Vector6d((0.1 * tol) / sv.compliance_s2.array().max(1e-12)) : Vector6d::Constant(tol);
+  const Vector6d settle = Vector6d::Constant(deflection ? 0.1 * tol : tol);
   for (long k = 1; k < n + max_extra; ++k) {
     const Vector6d& u0 = k - 1 < n ? u[k - 1] : u_end;
     const Vector6d& u1 = k < n ? u[k] : u_end;
@@ -152,7 +170,7 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, double 
       if (deflection) {
         const double tr = static_cast<double>(i) - delay[j];
         const double rj = tr <= 0 ? r.front()[j] : (tr >= n - 1 ? r_end[j] : sample_at(r, tr, j));
-        o[j] = rj + sv.compliance_s2[j] * sample_at(y, tr + group[j], j);
+        o[j] = rj + sample_at(y, tr + group[j], j);
       } else {
         o[j] = sample_at(y, static_cast<double>(i) + lead[j], j);
       }

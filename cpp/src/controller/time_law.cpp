@@ -176,6 +176,11 @@ TimeLaw::TimeLaw(const Path& path, const RobotModel& robot, const ControllerProf
     vlim_[i] = std::min(vlim_[i], cap.second);
     if (cap.second == 0.0) planned_stop[i] = 1;
   }
+  for (const auto& cap : path.corner_caps()) {
+    const auto it = std::lower_bound(s_.begin(), s_.end(), cap.first - 1e-9);
+    const int i = std::clamp(static_cast<int>(it - s_.begin()), 0, N - 1);
+    vlim_[i] = std::min(vlim_[i], cap.second);
+  }
   vlim_[0] = 0.0;
   vlim_[N - 1] = 0.0;
   for (int i = 1; i + 1 < N; ++i) {

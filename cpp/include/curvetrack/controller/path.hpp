@@ -112,6 +112,9 @@ class Path {
   /// Arc lengths where the path must stop (interior fine points excluded) and where it passes a fine
   /// point or an unblended corner: (s, speed cap mm/s).
   const std::vector<std::pair<double, double>>& point_caps() const { return point_caps_; }
+  /// Speed caps in the middle of corner paths (s, mm/s; ControllerProfile::corner_min_time_s): the path
+  /// is smooth there, unlike at point caps.
+  const std::vector<std::pair<double, double>>& corner_caps() const { return corner_caps_; }
 
  private:
   const PoeKinematics& kin_;
@@ -121,6 +124,7 @@ class Path {
   std::vector<PathSpan> spans_;
   std::vector<OrientationBlend> ori_blends_;
   std::vector<std::pair<double, double>> point_caps_;
+  std::vector<std::pair<double, double>> corner_caps_;
   double length_ = 0.0;
   mutable int cursor_ = 0;
 

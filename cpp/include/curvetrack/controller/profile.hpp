@@ -4,6 +4,7 @@
 // documented modelling choice).  Times are controller time unless a name says log time.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "curvetrack/robot.hpp"
@@ -76,6 +77,10 @@ struct ControllerProfile {
   double blend_linear_weight = 0.4;
   /// Largest fraction of an adjacent segment a zone may take (ABB: half).
   double zone_segment_fraction = 0.5;
+  /// Shortest time a corner path may take (s; 0 = no such limit): the speed in the middle of a corner
+  /// is at most its length / this.  ABB logs: z1 corners between collinear MoveL cap the speed near
+  /// 800 mm/s at v1000..vmax (2.04 mm of corner path), z10 corners never do.
+  double corner_min_time_s = 0.0;
   /// MoveC orientation: false = ObjectFrame (slerp start -> end by arc fraction, RobotStudio runs),
   /// true = PathFrame (relative to the circle's path frame, RAPID default on the real robot).
   bool circle_path_frame = false;
@@ -101,6 +106,11 @@ struct ControllerProfile {
   /// delay compensated).  C_j (s^2) = servo_compliance_s2: joint deflection per joint acceleration.
   /// The filter only shapes the deflection; the reference timing (ramps, dips) passes unchanged.
   Vector6d servo_compliance_s2 = Vector6d::Zero();
+  /// Deflection model, optional: a separate compliance for the part of the joint acceleration that
+  /// speeds the path up or down, q'(s) s'' (q' = dq/ds along the TCP arc length s); servo_compliance_s2
+  /// then applies to the rest, q''(s) s'^2 (the joint path's curvature at speed).  Unset: one
+  /// compliance for both.  ABB logs: straight-line plateaus and ramps deflect J1 differently.
+  std::optional<Vector6d> servo_tangential_compliance_s2;
   Vector6d servo_natural_frequency_rad_s = Vector6d::Zero();
   Vector6d servo_damping = Vector6d::Ones();
   Vector6d servo_delay_s = Vector6d::Zero();

@@ -7,13 +7,15 @@
 //    delay: x_j(t) = LPF_j[r_j](t + 2 zeta_j / w_j - delay_j).  Quasi-statically r + (2 zeta^2 - 1) r''/w^2;
 //    it also smooths the timing (ramps, speed dips at fine points).
 //  * Deflection: x_j(t) = r_j(t - delay_j) + C_j a_j(t - delay_j), a_j = the reference's joint
-//    acceleration through the same filter (group delay compensated).  The deviation from the path is
+//    acceleration through the same filter (group delay compensated); optionally with a compliance of
+//    its own for the path-acceleration part q'(s) s'' of a_j.  The deviation from the path is
 //    proportional to the joint accelerations (what a linear regression of the recorded path
 //    deviation finds: straight lines bow with v^2, ramps and corners push the TCP along the
 //    acceleration); the filter keeps short acceleration pulses from giving full deflection, and the
 //    reference timing passes unchanged.
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include "curvetrack/controller/profile.hpp"
@@ -24,6 +26,9 @@ namespace curvetrack::controller {
 struct ServoResponse {
   ServoModel model = ServoModel::LowPass;
   Vector6d compliance_s2 = Vector6d::Zero();         ///< Deflection: C_j (s^2)
+  /// Deflection: compliance for the path-acceleration part q'(s) s'' of the joint acceleration (unset:
+  /// compliance_s2 for all of it; needs the reference's arc length samples).
+  std::optional<Vector6d> tangential_compliance_s2;
   Vector6d natural_frequency_rad_s = Vector6d::Zero();  ///< 0 = ideal (LowPass) / unfiltered (Deflection)
   Vector6d damping = Vector6d::Ones();
   Vector6d delay_s = Vector6d::Zero();
@@ -31,12 +36,13 @@ struct ServoResponse {
   static ServoResponse of(const ControllerProfile& p);
 };
 
-/// Reference samples r[k] at t = k * dt (held before 0 and after the end).  Returns the tracked joints
+/// Reference samples r[k] at t = k * dt (held before 0 and after the end), with the TCP arc length
+/// s_mm[k] of each (needed by a tangential compliance; may be empty otherwise).  Returns the tracked joints
 /// on the same grid: element i is at reference time (i - offset) * dt, element 0 being the last sample
 /// still at the start state (a read-ahead output may leave it before the reference does, offset >= 0),
 /// and the output runs on until every joint is within `settle_tol_rad` of the final reference (at most
 /// 5 s more; the last sample is then set to the final reference).
-std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r, double dt, const ServoResponse& servo,
-                                      double settle_tol_rad, long& offset);
+std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r, const std::vector<double>& s_mm, double dt,
+                                      const ServoResponse& servo, double settle_tol_rad, long& offset);
 
 }  // namespace curvetrack::controller
