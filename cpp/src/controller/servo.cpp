@@ -101,10 +101,10 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
   const long n = static_cast<long>(r.size());
   const Vector6d& r_end = r.back();
   // Filtered signal over [0, n - 1 + extra]; extra covers the read-ahead and the settling.  LowPass
-  // filters the reference itself; Deflection filters the reference's joint acceleration (centred
-  // second differences on the sample grid), whose response then scales the deflection.
-  // The Deflection input is the deflection itself, C a (the filter is linear): with a tangential
-  // compliance, C a + (C_t - C) q' s'' with q' = dq/ds and s'' from the arc length samples.
+  // filters the reference itself; Deflection filters the quasi-static deflection C a, a = the
+  // reference's joint acceleration (centred second differences on the sample grid; the filter is
+  // linear, so this is C times the filtered acceleration), and with a tangential compliance
+  // C a + (C_t - C) q' s'' (q' = dq/ds and s'' from the arc length samples).
   const bool split = deflection && sv.tangential_compliance_s2.has_value();
   if (split && s_in.size() != r_in.size())
     throw InvalidInputError("servo: a tangential compliance needs one arc length sample per reference sample");
@@ -118,8 +118,9 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
       in[k] = sv.compliance_s2.cwiseProduct(a);
       if (!split) continue;
       const double ds = s_at(k + 1) - s_at(k - 1);
+      const double sdd = (s_at(k + 1) - 2.0 * s_at(k) + s_at(k - 1)) / (dt * dt);
       // At rest (no arc length to differentiate over) all of the acceleration speeds the path up.
-      const Vector6d tangential = ds > 1e-9 ? Vector6d((r[k + 1] - r[k - 1]) / ds * ((s_at(k + 1) - 2.0 * s_at(k) + s_at(k - 1)) / (dt * dt))) : a;
+      const Vector6d tangential = ds > 1e-9 ? Vector6d((r[k + 1] - r[k - 1]) / ds * sdd) : a;
       in[k] += dc.cwiseProduct(tangential);
     }
   }

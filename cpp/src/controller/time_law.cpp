@@ -74,13 +74,14 @@ TimeLaw::TimeLaw(const Path& path, const RobotModel& robot, const ControllerProf
       throw InvalidInputError(os.str());
     }
   }
+  // The node at (or just after) arc length s.
+  auto node_at = [&](double s) {
+    const auto it = std::lower_bound(s_.begin(), s_.end(), s - 1e-9);
+    return std::clamp(static_cast<int>(it - s_.begin()), 0, N - 1);
+  };
   // Kinks of the joint path (fine points, unblended corners): one-sided derivatives there.
   std::vector<char> kink(N, 0);
-  for (const auto& cap : path.point_caps()) {
-    const auto it = std::lower_bound(s_.begin(), s_.end(), cap.first - 1e-9);
-    const int i = std::clamp(static_cast<int>(it - s_.begin()), 0, N - 1);
-    kink[i] = 1;
-  }
+  for (const auto& cap : path.point_caps()) kink[node_at(cap.first)] = 1;
   dq_left_.assign(N, Vector6d::Zero());
   dq_right_.assign(N, Vector6d::Zero());
   // Second-order one-sided derivative at node i from nodes i, i+d, i+2d (d = +-1).
@@ -171,15 +172,14 @@ TimeLaw::TimeLaw(const Path& path, const RobotModel& robot, const ControllerProf
   // Point caps: stops, fine points passed, unblended corners.
   std::vector<char> planned_stop(N, 0);
   for (const auto& cap : path.point_caps()) {
-    const auto it = std::lower_bound(s_.begin(), s_.end(), cap.first - 1e-9);
-    const int i = std::clamp(static_cast<int>(it - s_.begin()), 0, N - 1);
+    const int i = node_at(cap.first);
     vlim_[i] = std::min(vlim_[i], cap.second);
     if (cap.second == 0.0) planned_stop[i] = 1;
   }
+  // The shortest corner time: in the middle of each corner path.
   for (const auto& cap : path.corner_caps()) {
-    const auto it = std::lower_bound(s_.begin(), s_.end(), cap.first - 1e-9);
-    const int i = std::clamp(static_cast<int>(it - s_.begin()), 0, N - 1);
-    vlim_[i] = std::min(vlim_[i], cap.second);
+    double& v = vlim_[node_at(cap.first)];
+    v = std::min(v, cap.second);
   }
   vlim_[0] = 0.0;
   vlim_[N - 1] = 0.0;

@@ -103,7 +103,8 @@ struct ControllerProfile {
   ServoModel servo_model = ServoModel::LowPass;
   /// Deflection model: x_j(t) = r_j(t - delay_j) + C_j * a_j(t - delay_j), a_j the joint acceleration of
   /// the reference seen through the same second-order filter (natural frequency, damping; its group
-  /// delay compensated).  C_j (s^2) = servo_compliance_s2: joint deflection per joint acceleration.
+  /// delay compensated).  C_j (s^2) = servo_compliance_s2: joint deflection per joint acceleration
+  /// (per its curvature part when servo_tangential_compliance_s2 is set).
   /// The filter only shapes the deflection; the reference timing (ramps, dips) passes unchanged.
   Vector6d servo_compliance_s2 = Vector6d::Zero();
   /// Deflection model, optional: a separate compliance for the part of the joint acceleration that
