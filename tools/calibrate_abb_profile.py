@@ -119,11 +119,13 @@ def run_groups(ctxs, runs) -> dict:
     return groups
 
 
-def score(groups: dict) -> float:
+def score(groups: dict, cycle_time: bool = True) -> float:
     f = 0.0
     for sp, rr in groups.items():
         target = 0.05 if sp in ("v300", "v500") else 0.15
-        f += np.median([r["mm_mean"] for r in rr]) / target + np.median([r["cyc"] for r in rr]) / 0.01
+        f += np.median([r["mm_mean"] for r in rr]) / target
+        if cycle_time:
+            f += np.median([r["cyc"] for r in rr]) / 0.01
         if sp in ("v300", "v500"):
             f += np.median([abs(r["err_emu"] - r["err_rec"]) for r in rr]) / 0.1
     return f
@@ -204,19 +206,11 @@ def servo_split_fit(ctxs, evals: int, start: np.ndarray | None = None) -> dict:
             ctx.profile.servo_tangential_compliance_s2 = t0 * np.exp(x[6:])
             ctx.controller = core.Controller(ctx.robot, ctx.tool, ctx.profile)
 
-    def servo_score(groups: dict) -> float:
-        f = 0.0
-        for sp, rr in groups.items():
-            f += np.median([r["mm_mean"] for r in rr]) / (0.05 if sp in ("v300", "v500") else 0.15)
-            if sp in ("v300", "v500"):
-                f += np.median([abs(r["err_emu"] - r["err_rec"]) for r in rr]) / 0.1
-        return f
-
     best = [np.inf]
 
     def objective(x):
         apply(x)
-        f = servo_score(run_groups(ctxs, runs))
+        f = score(run_groups(ctxs, runs), cycle_time=False)  # the servo does not move the cycle time
         if f < best[0]:
             best[0] = f
             print(f"  step 5: {f:.3f}", flush=True)
