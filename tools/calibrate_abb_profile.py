@@ -3,6 +3,7 @@
 
     python tools/calibrate_abb_profile.py --data ../shared/rsdata [--evals 150] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --servo-split-only [--split-evals 600] [--write]
+    python tools/calibrate_abb_profile.py --data ../shared/rsdata --servo-matrix-only [--ridge 0.01] [--window 0.15] [--write]
 
 Only the recordings in --data are used (the shared RobotStudio logs, ../shared/rsdata).  Steps:
  1. log clock: median plateau TCP speed / programmed speed over the v50..v1000 runs -> log_clock_factor;
@@ -24,6 +25,13 @@ Only the recordings in --data are used (the shared RobotStudio logs, ../shared/r
     of the objective (mean path mismatch and, at v300/v500, the max-error difference; the servo does
     not move the cycle time).  Straight-line plateaus bow with the first, ramps and stops (the overshoot
     at the final target that sets the max error) with the second.
+ 6. (--servo-matrix-only, on the profile as written by steps 1-5) a coupled compliance for the slow
+    component of the curvature part (servo.compliance_matrix_s2, servo.coupling_window_s): least
+    squares of the deviation on the constant-speed stretches (no ramp, corner or blend within 40 mm;
+    runs z10/z20 at v300..v1500) for a symmetric positive semi-definite 6x6 C, with a ridge toward the
+    per-joint compliance (--ridge, relative to the mean diagonal of the normal matrix) so that
+    directions the stretches hardly excite (the wrist's) stay per-joint; the window (--window) is not
+    fitted.  Check it with --exclude (leave cases out) and bench/fidelity.py.
 The net delay (0.022 s) does not change any metric measured from the motion start and is not fitted.
 Prints the fitted values (and with --write updates the yaml in place).  Needs the staged curvetrack
 package on PYTHONPATH and bench/fidelity.py (imported from the repository).
@@ -63,8 +71,15 @@ def clock_factor(ctxs) -> float:
     return float(np.median(ratios))
 
 
-def servo_regression(ctxs, speeds=("v500", "v1000", "v1500"), zones=("z10", "fine", "z50")) -> np.ndarray:
-    rows_a, rows_b = [], []
+def deviation_samples(ctxs, speeds, zones, plateau_only: bool = False):
+    """Recorded path deviation from the kinematic emulation and its regressors, per recorded sample.
+
+    Yields per run (Jp, rdd, dev): Jp (n, 3, 6) the position Jacobian at the matched reference point
+    with its part along the path removed, rdd (n, 6) the reference's joint acceleration timed as
+    recorded (rad/s^2), dev (n, 3) the recorded TCP minus the matched point (mm).  plateau_only keeps
+    the constant-speed stretches: recorded speed within 2 % of the run's median and more than 40 mm
+    from the start, the end and every primitive boundary (no ramp, corner or blend).
+    """
     for ctx in ctxs:
         for row in F.read_index(ctx.dir):
             if row["speed"] not in speeds or row["zone"] not in zones:
@@ -78,7 +93,9 @@ def servo_regression(ctxs, speeds=("v500", "v1000", "v1500"), zones=("z10", "fin
                                      start_joints=q[k0], dynamics=False)
             qe = np.asarray(res.q)
             pe = ctx.tcp(qe)
+            prim = np.asarray(res.primitive)
             keep = np.r_[True, np.linalg.norm(np.diff(pe, axis=0), axis=1) > 1e-6]
+            boundaries = np.vstack([pe[:1], pe[-1:], pe[1:][np.diff(prim) != 0]])
             qe, pe = qe[keep], pe[keep]
             if len(pe) < 3:
                 continue
@@ -102,13 +119,64 @@ def servo_regression(ctxs, speeds=("v500", "v1000", "v1500"), zones=("z10", "fin
             rdd = np.array([np.convolve(rdd[:, j], k, "same") for j in range(6)]).T
             J = ctx.kin.fk_jacobian_batch(np.ascontiguousarray(qm))[2].reshape(-1, 6, 6)[:, :3, :]
             Jp = J - np.einsum("ni,nij->nj", tg, J)[:, None, :] * tg[:, :, None]
-            cols = [Jp[:, :, j] * rdd[:, j][:, None] for j in range(6)]
-            rows_a.append(np.stack(cols, axis=2).reshape(-1, 6))
-            rows_b.append((pr - pm).reshape(-1))
+            sel = np.ones(len(pr), dtype=bool)
+            if plateau_only:
+                _, v = F.speed_over_arclength(pr, 0.004)
+                sel = np.abs(v - np.median(v)) < 0.02 * np.median(v)
+                sel &= cKDTree(boundaries).query(pm)[0] > 40.0
+            if sel.sum() > 0:
+                yield Jp[sel], rdd[sel], (pr - pm)[sel]
+
+
+def servo_regression(ctxs, speeds=("v500", "v1000", "v1500"), zones=("z10", "fine", "z50")) -> np.ndarray:
+    rows_a, rows_b = [], []
+    for Jp, rdd, dev in deviation_samples(ctxs, speeds, zones):
+        rows_a.append(np.stack([Jp[:, :, j] * rdd[:, j][:, None] for j in range(6)], axis=2).reshape(-1, 6))
+        rows_b.append(dev.reshape(-1))
     A, b = np.vstack(rows_a), np.hstack(rows_b)
     c, *_ = np.linalg.lstsq(A, b, rcond=None)
     print(f"servo regression: {len(b) // 3} samples, rms {np.sqrt(np.mean(b**2)):.3f} -> {np.sqrt(np.mean((b - A @ c)**2)):.3f} mm; c = {c}")
     return np.maximum(c, 0.0)
+
+
+def coupled_regression(ctxs, speeds=("v300", "v500", "v1000", "v1500"), zones=("z10", "z20"), ridge: float = 0.0) -> np.ndarray:
+    """Step 6: a symmetric positive semi-definite 6x6 compliance C from the constant-speed stretches.
+
+    dev = Jp C rdd, least squares over C = L L^T (L lower triangular; a deflection never feeds energy
+    in), on the quadratic form of the normal equations (36 x 36, so the fit is cheap).
+    """
+    M, g, bb, n = np.zeros((36, 36)), np.zeros(36), 0.0, 0
+    for Jp, rdd, dev in deviation_samples(ctxs, speeds, zones, plateau_only=True):
+        # Column (j, k) of the design: Jp[:, :, j] * rdd[:, k]  (vec(C) row-major).
+        A = (Jp[:, :, :, None] * rdd[:, None, None, :]).reshape(-1, 36)
+        b = dev.reshape(-1)
+        M += A.T @ A
+        g += A.T @ b
+        bb += b @ b
+        n += len(dev)
+    tril = np.tril_indices(6)
+    # Ridge toward the per-joint compliance: only the couplings the data demand (directions the
+    # stretches hardly excite stay per-joint instead of growing freely).
+    D0 = np.diag(np.asarray(ctxs[0].profile.servo_compliance_s2, dtype=float)).reshape(-1)
+    lam = ridge * np.trace(M) / 36.0
+
+    def sse(x):
+        L = np.zeros((6, 6))
+        L[tril] = x
+        c = (L @ L.T).reshape(-1)
+        return c @ M @ c - 2 * g @ c + bb + lam * np.sum((c - D0) ** 2)
+
+    # Start from the diagonal least-squares fit.
+    d = np.linalg.solve(M[np.ix_(range(0, 36, 7), range(0, 36, 7))], g[::7])
+    x0 = np.diag(np.sqrt(np.maximum(d, 1e-8)))[tril]
+    res = minimize(sse, x0, method="BFGS", options=dict(gtol=1e-10, maxiter=5000))
+    L = np.zeros((6, 6))
+    L[tril] = res.x
+    C = L @ L.T
+    c = C.reshape(-1)
+    print(f"step 6 (coupled compliance, ridge {ridge}): {n} plateau samples, rms {np.sqrt(bb / (3 * n)):.3f} -> "
+          f"{np.sqrt(max(c @ M @ c - 2 * g @ c + bb, 0.0) / (3 * n)):.3f} mm")
+    return C
 
 
 def run_groups(ctxs, runs) -> dict:
@@ -227,6 +295,17 @@ def servo_split_fit(ctxs, evals: int, start: np.ndarray | None = None) -> dict:
 def write_yaml(values: dict) -> None:
     text = YAML.read_text()
     for key, val in values.items():
+        if isinstance(val, list) and val and isinstance(val[0], list):
+            # A matrix: one row per line, in flow style; replaced whole, or added to the servo section.
+            indent = " " * (len(key) + 5)
+            rows = (",\n" + indent).join("[" + ", ".join(f"{v:.4g}" for v in row) + "]" for row in val)
+            block = f"  {key}: [{rows}]"
+            text, n = re.subn(rf"^  {key}:[ \t]*\[\[.*?\]\]", lambda m: block, text, count=1, flags=re.M | re.S)
+            if n != 1:
+                text, n = re.subn(r"^(  tangential_compliance_s2:[^\n]*\n)", lambda m: m.group(1) + block + "\n", text, count=1, flags=re.M)
+            if n != 1:
+                raise SystemExit(f"{YAML}: no place for {key}")
+            continue
         if isinstance(val, list):
             val = "[" + ", ".join(f"{v:.4g}" for v in val) + "]"
         elif isinstance(val, float):
@@ -246,13 +325,19 @@ def main() -> int:
     ap.add_argument("--write", action="store_true")
     ap.add_argument("--servo-split-only", action="store_true", help="only step 5, on the profile as it is")
     ap.add_argument("--split-evals", type=int, default=600)
+    ap.add_argument("--servo-matrix-only", action="store_true", help="only step 6, on the profile as it is")
+    ap.add_argument("--ridge", type=float, default=0.01, help="step 6: ridge toward the per-joint compliance")
+    ap.add_argument("--window", type=float, default=0.15, help="step 6: coupling window (s)")
     ap.add_argument("--start-compliance", default="", help="6 comma-separated C_j (s^2) to start both parts from")
     ap.add_argument("--exclude", default="", help="comma-separated case names left out of the fit (to check it on them)")
     args = ap.parse_args()
     left_out = {c for c in args.exclude.split(",") if c}
     cases = sorted(d for d in args.data.iterdir() if (d / "program.json").exists() and d.name not in left_out)
     ctxs = [F.CaseContext(c) for c in cases]
-    if args.servo_split_only:
+    if args.servo_matrix_only:
+        C = coupled_regression(ctxs, ridge=args.ridge)
+        values = dict(compliance_matrix_s2=[[float(c) for c in row] for row in C], coupling_window_s=args.window)
+    elif args.servo_split_only:
         start = np.array([float(v) for v in args.start_compliance.split(",")]) if args.start_compliance else None
         if start is not None and start.shape != (6,):
             raise SystemExit("--start-compliance needs 6 numbers")

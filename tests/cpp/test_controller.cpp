@@ -299,22 +299,25 @@ TEST(Controller, FanucProfileSamplesAt8msAndCntGrowsWithSpeed) {
 TEST(Controller, ProfileFileErrorsNameTheKey) {
   const fs::path d = fs::temp_directory_path() / ("curvetrack_ctl_" + std::to_string(::getpid()));
   fs::create_directories(d);
-  std::ofstream(d / "c.yaml") << "vendor: ABB\ntime_law:\n  ramp_time_s: fast\n";
-  try {
-    ControllerProfile::load((d / "c.yaml").string());
-    ADD_FAILURE() << "expected RobotModelError";
-  } catch (const RobotModelError& e) {
-    EXPECT_NE(std::string(e.what()).find("time_law.ramp_time_s"), std::string::npos) << e.what();
-  }
-  std::ofstream(d / "c.yaml") << "vendor: ABB\nservo:\n  model: spring\n";
-  try {
-    ControllerProfile::load((d / "c.yaml").string());
-    ADD_FAILURE() << "expected RobotModelError";
-  } catch (const RobotModelError& e) {
-    EXPECT_NE(std::string(e.what()).find("servo.model"), std::string::npos) << e.what();
-  }
+  // The file's error names the key (and, for a matrix, the row / entry).
+  auto named = [&](const std::string& yaml, const std::string& what) {
+    std::ofstream(d / "c.yaml") << yaml;
+    try {
+      ControllerProfile::load((d / "c.yaml").string());
+      ADD_FAILURE() << "expected RobotModelError for " << what;
+    } catch (const RobotModelError& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  named("vendor: ABB\ntime_law:\n  ramp_time_s: fast\n", "time_law.ramp_time_s");
+  named("vendor: ABB\nservo:\n  model: spring\n", "servo.model");
   std::ofstream(d / "c.yaml") << "vendor: ABB\ntime_law:\n  ramp_truncation: maybe\n";
   EXPECT_THROW(ControllerProfile::load((d / "c.yaml").string()), RobotModelError);
+  // A coupled compliance must be 6 rows of 6 numbers.
+  named("vendor: ABB\nservo:\n  compliance_matrix_s2: [[0, 0, 0, 0, 0, 0], [0, 0, 0]]\n", "servo.compliance_matrix_s2");
+  named("vendor: ABB\nservo:\n  compliance_matrix_s2: "
+        "[[0,0,0,0,0,0],[0,0,0,0,0,0],[0,0,x,0,0,0],[0,0,0,0,0,0],[0,0,0,0,0,0],[0,0,0,0,0,0]]\n",
+        "row 3, column 3");
   std::ofstream(d / "c.yaml") << "vendor: KUKA\n";
   EXPECT_THROW(ControllerProfile::load((d / "c.yaml").string()), RobotModelError);
   fs::remove_all(d);
@@ -418,6 +421,8 @@ ControllerProfile deflection_profile(const RobotModel& r, double w_rad_s) {
   prof.servo_model = ServoModel::Deflection;
   prof.servo_compliance_s2 << 4e-4, 3e-4, 1.5e-4, 1e-4, 5e-5, 3e-4;
   prof.servo_tangential_compliance_s2.reset();  // one compliance for the whole acceleration
+  prof.servo_compliance_matrix_s2.reset();       // per joint
+  prof.servo_coupling_window_s = 0.0;
   prof.servo_natural_frequency_rad_s.setConstant(w_rad_s);
   prof.servo_damping.setConstant(0.9);
   prof.servo_delay_s.setZero();
@@ -663,4 +668,127 @@ TEST(Controller, TangentialComplianceDeflectsOnlyWhereThePathSpeedChanges) {
   sv.tangential_compliance_s2 = Vector6d::Zero();
   long offset = 0;
   EXPECT_THROW(track_reference(std::vector<Vector6d>(5, home()), {}, 0.004, sv, 1e-6, offset), InvalidInputError);
+}
+
+TEST(Controller, CoupledComplianceDeflectsEachJointWithTheOthersAccelerations) {
+  const RobotModel r = abb();
+  ControllerProfile prof = deflection_profile(r, 0.0);  // unfiltered: the deflection is C a sample by sample
+  const Program p = line_program(r, home(), {{0, 300, 0}, {0, 200, -150}}, abb_speed("v1000"), abb_zone("z20"));
+  EmulationOptions o;
+  o.tcp = true;
+  auto run = [&](const ControllerProfile& pr) { return Controller(r, r.tool("paint_gun").flange_T_tcp, pr).run(p, o); };
+  // The diagonal matrix is the per-joint model, with and without the tangential split, with one filter
+  // for all joints and with filters of their own (each joint's read-ahead differs).
+  for (int variant = 0; variant < 3; ++variant) {
+    const bool split = variant > 0;
+    ControllerProfile per_joint = prof;
+    if (split) per_joint.servo_tangential_compliance_s2 = Vector6d::Constant(2e-4);
+    if (variant == 2) per_joint.servo_natural_frequency_rad_s << 150, 150, 150, 120, 100, 120;
+    ControllerProfile diag = per_joint;
+    diag.servo_compliance_matrix_s2 = Matrix6d(per_joint.servo_compliance_s2.asDiagonal());
+    diag.servo_compliance_s2.setConstant(1e-2);  // ignored when the matrix is set
+    const EmulationResult a = run(per_joint), b = run(diag);
+    ASSERT_EQ(a.q.rows(), b.q.rows());
+    EXPECT_LT((a.q - b.q).cwiseAbs().maxCoeff(), 1e-12) << "variant " << variant;
+  }
+  // A coupling J1 <-> J3 only: joint 3 deflects by c a_1 and joint 1 by c a_3, the others not at all.
+  const double c = 3e-4;
+  Matrix6d C = Matrix6d::Zero();
+  C(0, 2) = C(2, 0) = c;
+  prof.servo_compliance_matrix_s2 = C;
+  const EmulationResult res = run(prof);
+  const double dt = prof.sample_period_s * prof.log_clock_factor;
+  double worst = 0.0, largest = 0.0, others = 0.0;
+  for (Eigen::Index k = 1; k + 1 < res.q.rows(); ++k) {
+    const Vector6d rdd = (res.q_reference.row(k + 1) - 2.0 * res.q_reference.row(k) + res.q_reference.row(k - 1)).transpose() / (dt * dt);
+    const Vector6d d = (res.q.row(k) - res.q_reference.row(k)).transpose();
+    worst = std::max({worst, std::abs(d[2] - c * rdd[0]), std::abs(d[0] - c * rdd[2])});
+    largest = std::max(largest, std::abs(d[2]));
+    others = std::max({others, std::abs(d[1]), std::abs(d[3]), std::abs(d[4]), std::abs(d[5])});
+  }
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_GT(largest, 1e-6);  // the coupling is really there
+  EXPECT_EQ(others, 0.0);
+  EXPECT_LT((res.q.bottomRows<1>() - res.q_reference.bottomRows<1>()).cwiseAbs().maxCoeff(), 1e-6);
+  // Filtered, it still settles on the target.
+  prof.servo_natural_frequency_rad_s.setConstant(150.0);
+  const EmulationResult filtered = run(prof);
+  EXPECT_TRUE(filtered.q.allFinite());
+  EXPECT_LT((filtered.q.bottomRows<1>() - filtered.q_reference.bottomRows<1>()).cwiseAbs().maxCoeff(), 1e-6);
+  // An asymmetric or non-finite matrix is refused, naming the entry.
+  auto refused = [&](const Matrix6d& m, const std::string& what) {
+    ControllerProfile bad = prof;
+    bad.servo_compliance_matrix_s2 = m;
+    try {
+      bad.check();
+      ADD_FAILURE() << "passed the check: " << what;
+    } catch (const InvalidInputError& e) {
+      EXPECT_NE(std::string(e.what()).find("compliance_matrix_s2"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  Matrix6d asym = C;
+  asym(3, 4) = 1e-4;
+  refused(asym, "row 4, column 5");
+  Matrix6d nan = C;
+  nan(5, 5) = std::nan("");
+  refused(nan, "row 6, column 6");
+  Matrix6d huge = C;
+  huge(1, 1) = 0.5;
+  refused(huge, "row 2, column 2");
+}
+
+TEST(Controller, CouplingWindowGivesTheMatrixTheSlowCurvaturePartOnly) {
+  const RobotModel r = abb();
+  ControllerProfile prof = deflection_profile(r, 0.0);  // unfiltered: the deflection is C a sample by sample
+  prof.servo_tangential_compliance_s2 = prof.servo_compliance_s2;
+  const Program p = line_program(r, home(), {{0, 700, 0}, {0, 0, -300}}, abb_speed("v1000"), abb_zone("z20"));
+  EmulationOptions o;
+  o.tcp = true;
+  auto run = [&](const ControllerProfile& pr) { return Controller(r, r.tool("paint_gun").flange_T_tcp, pr).run(p, o); };
+  const EmulationResult per_joint = run(prof);
+  // Slow and fast parts add up: the same compliance for both is the per-joint model.
+  ControllerProfile both = prof;
+  both.servo_compliance_matrix_s2 = Matrix6d(prof.servo_compliance_s2.asDiagonal());
+  both.servo_coupling_window_s = 0.1;
+  const EmulationResult same = run(both);
+  // (Rounding may end the settling one sample apart; the last sample is snapped onto the target.)
+  const Eigen::Index rows = std::min(per_joint.q.rows(), same.q.rows()) - 1;
+  EXPECT_LE(std::abs(per_joint.q.rows() - same.q.rows()), 1);
+  EXPECT_LT((per_joint.q.topRows(rows) - same.q.topRows(rows)).cwiseAbs().maxCoeff(), 1e-12);
+  // The matrix alone (per-joint compliance 0, no tangential part): the middle of the long plateau bows
+  // as with the per-joint model (a moving average of a slowly varying load is that load), nothing moves
+  // before the reference does, and the corner keeps only part of its deflection.
+  ControllerProfile slow_only = both;
+  slow_only.servo_compliance_s2.setZero();
+  slow_only.servo_tangential_compliance_s2 = Vector6d::Zero();
+  ControllerProfile curv_only = prof;
+  curv_only.servo_tangential_compliance_s2 = Vector6d::Zero();
+  const EmulationResult slow = run(slow_only), curv = run(curv_only);
+  auto deflection = [](const EmulationResult& e, Eigen::Index k) {
+    return Vector6d((e.q.row(k) - e.q_reference.row(k)).transpose());
+  };
+  // The plateau: 150..450 mm along the first leg.
+  const Eigen::Vector3d start = slow.tcp_position.row(0).transpose();
+  Eigen::Index mid = 0;
+  while ((slow.tcp_position.row(mid).transpose() - start).norm() < 300.0) ++mid;
+  const Vector6d bow = deflection(curv, mid);
+  EXPECT_GT(bow.cwiseAbs().maxCoeff(), 1e-7);
+  EXPECT_LT((deflection(slow, mid) - bow).cwiseAbs().maxCoeff(), 0.02 * bow.cwiseAbs().maxCoeff());
+  EXPECT_EQ(deflection(slow, 0).cwiseAbs().maxCoeff(), 0.0);
+  double corner_slow = 0.0, corner_curv = 0.0;
+  for (Eigen::Index k = 0; k < slow.q.rows(); ++k) {
+    corner_slow = std::max(corner_slow, deflection(slow, k).cwiseAbs().maxCoeff());
+    corner_curv = std::max(corner_curv, deflection(curv, k).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(corner_slow, 0.8 * corner_curv);
+  EXPECT_LT((slow.q.bottomRows<1>() - slow.q_reference.bottomRows<1>()).cwiseAbs().maxCoeff(), 1e-6);
+  // Out of range: named.
+  slow_only.servo_coupling_window_s = -0.1;
+  try {
+    slow_only.check();
+    FAIL() << "a negative coupling window passed the check";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("coupling_window_s"), std::string::npos);
+  }
 }

@@ -191,3 +191,41 @@ def test_profile_file_with_a_bad_tangential_compliance_is_named(tmp_path):
     bad.write_text(text.replace("tangential_compliance_s2: [", "tangential_compliance_s2: [1, 2, "))
     with pytest.raises(Exception, match="tangential_compliance_s2"):
         core.ControllerProfile.load(str(bad))
+
+
+def test_coupled_compliance_matrix_is_a_profile_parameter(abb, tmp_path):
+    prog, _ = line_program(abb, Q0, [(0, 300, 0), (0, 200, -100)], core.abb_speed("v1000"), core.abb_zone("z10"))
+    tool = core.program_tool(abb, prog)
+    per_joint = core.ControllerProfile.for_robot(abb)
+    per_joint.servo_compliance_matrix_s2 = None
+    diag = core.ControllerProfile.for_robot(abb)
+    diag.servo_compliance_matrix_s2 = np.diag(np.asarray(per_joint.servo_compliance_s2))
+    assert np.allclose(np.asarray(diag.servo_compliance_matrix_s2), np.diag(np.asarray(per_joint.servo_compliance_s2)))
+    qa = np.asarray(core.Controller(abb, tool, per_joint).run(prog).q)
+    qb = np.asarray(core.Controller(abb, tool, diag).run(prog).q)
+    assert qa.shape == qb.shape and np.abs(qa - qb).max() < 1e-12
+    # A coupling moves the path; an asymmetric one is refused, naming the entry.
+    coupled = core.ControllerProfile.for_robot(abb)
+    C = np.diag(np.asarray(per_joint.servo_compliance_s2))
+    C[3, 5] = C[5, 3] = 3e-4
+    coupled.servo_compliance_matrix_s2 = C
+    qc = np.asarray(core.Controller(abb, tool, coupled).run(prog).q)
+    assert np.abs(qc[: len(qa)] - qa[: len(qc)]).max() > 1e-6
+    # With a coupling window the matrix takes only the slow part of the curvature load: the path moves.
+    coupled.servo_coupling_window_s = 0.1
+    qw = np.asarray(core.Controller(abb, tool, coupled).run(prog).q)
+    assert np.abs(qw[: len(qc)] - qc[: len(qw)]).max() > 1e-7
+    coupled.servo_coupling_window_s = float("nan")
+    with pytest.raises(ValueError, match="coupling_window_s"):
+        coupled.check()
+    coupled.servo_coupling_window_s = 0.0
+    C[1, 2] = 1e-4
+    coupled.servo_compliance_matrix_s2 = C
+    with pytest.raises(ValueError, match=r"compliance_matrix_s2.*row 2, column 3"):
+        coupled.check()
+    # In the profile file: 6 rows of 6 numbers, the bad row named.
+    text = (REPO / "robots" / "abb_irb6640_180_255" / "controller.yaml").read_text()
+    bad = tmp_path / "controller.yaml"
+    bad.write_text(text.replace("servo:\n", "servo:\n  compliance_matrix_s2: [[0, 0, 0, 0, 0, 0], [1, 2]" + ", [0, 0, 0, 0, 0, 0]" * 4 + "]\n", 1))
+    with pytest.raises(Exception, match="compliance_matrix_s2 row 2"):
+        core.ControllerProfile.load(str(bad))

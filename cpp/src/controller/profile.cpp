@@ -87,6 +87,18 @@ void ControllerProfile::check() const {
     if (servo_tangential_compliance_s2 &&
         !((*servo_tangential_compliance_s2)[j] >= 0 && (*servo_tangential_compliance_s2)[j] <= 0.1))
       throw InvalidInputError("controller profile: servo.tangential_compliance_s2 must be in [0, 0.1] s^2");
+    if (servo_compliance_matrix_s2)
+      for (int k = 0; k < 6; ++k) {
+        const double c = (*servo_compliance_matrix_s2)(j, k);
+        if (!(std::abs(c) <= 0.1))
+          throw InvalidInputError("controller profile: servo.compliance_matrix_s2 entries must be finite and in [-0.1, 0.1] s^2 (row " +
+                                  std::to_string(j + 1) + ", column " + std::to_string(k + 1) + ")");
+        if (std::abs(c - (*servo_compliance_matrix_s2)(k, j)) > 1e-12 + 1e-9 * std::abs(c))
+          throw InvalidInputError("controller profile: servo.compliance_matrix_s2 must be symmetric (row " +
+                                  std::to_string(j + 1) + ", column " + std::to_string(k + 1) + ")");
+      }
+    if (j == 0 && !(servo_coupling_window_s >= 0 && servo_coupling_window_s <= 1.0))
+      throw InvalidInputError("controller profile: servo.coupling_window_s must be in [0, 1] s");
     if (!(servo_delay_s[j] >= 0 && servo_delay_s[j] <= 1.0))
       throw InvalidInputError("controller profile: servo.delay_s must be in [0, 1] s");
     if (!(servo_natural_frequency_rad_s[j] >= 0 && servo_natural_frequency_rad_s[j] <= 2000.0))
@@ -162,6 +174,27 @@ ControllerProfile ControllerProfile::load(const std::string& file) {
   p.servo_compliance_s2 = vector6(sv, "compliance_s2", p.servo_compliance_s2, file, "servo");
   if (sv["tangential_compliance_s2"])
     p.servo_tangential_compliance_s2 = vector6(sv, "tangential_compliance_s2", p.servo_compliance_s2, file, "servo");
+  if (const YAML::Node m = sv["compliance_matrix_s2"]) {
+    // Six rows of six numbers.
+    Matrix6d c;
+    if (!m.IsSequence() || m.size() != 6)
+      throw RobotModelError(file + ": servo.compliance_matrix_s2 must be 6 rows of 6 numbers (s^2)");
+    for (int j = 0; j < 6; ++j) {
+      const YAML::Node row = m[j];
+      if (!row.IsSequence() || row.size() != 6)
+        throw RobotModelError(file + ": servo.compliance_matrix_s2 row " + std::to_string(j + 1) + " must be 6 numbers");
+      for (int k = 0; k < 6; ++k) {
+        try {
+          c(j, k) = row[k].as<double>();
+        } catch (const YAML::Exception&) {
+          throw RobotModelError(file + ": servo.compliance_matrix_s2 row " + std::to_string(j + 1) + ", column " +
+                                std::to_string(k + 1) + " must be a number");
+        }
+      }
+    }
+    p.servo_compliance_matrix_s2 = c;
+  }
+  p.servo_coupling_window_s = number(sv, "coupling_window_s", p.servo_coupling_window_s, file, "servo");
   p.servo_natural_frequency_rad_s = vector6(sv, "natural_frequency_rad_s", p.servo_natural_frequency_rad_s, file, "servo");
   p.servo_damping = vector6(sv, "damping", p.servo_damping, file, "servo");
   p.servo_delay_s = vector6(sv, "delay_s", p.servo_delay_s, file, "servo");

@@ -12,6 +12,8 @@ ServoResponse ServoResponse::of(const ControllerProfile& p) {
   s.model = p.servo_model;
   s.compliance_s2 = p.servo_compliance_s2;
   s.tangential_compliance_s2 = p.servo_tangential_compliance_s2;
+  s.compliance_matrix_s2 = p.servo_compliance_matrix_s2;
+  s.coupling_window_s = p.servo_coupling_window_s;
   s.natural_frequency_rad_s = p.servo_natural_frequency_rad_s;
   s.damping = p.servo_damping;
   s.delay_s = p.servo_delay_s;
@@ -100,68 +102,137 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
   r.insert(r.end(), r_in.begin(), r_in.end());
   const long n = static_cast<long>(r.size());
   const Vector6d& r_end = r.back();
-  // Filtered signal over [0, n - 1 + extra]; extra covers the read-ahead and the settling.  LowPass
-  // filters the reference itself; Deflection filters the quasi-static deflection C a, a = the
-  // reference's joint acceleration (centred second differences on the sample grid; the filter is
-  // linear, so this is C times the filtered acceleration), and with a tangential compliance
-  // C a + (C_t - C) q' s'' (q' = dq/ds and s'' from the arc length samples).
+  // Filtered signals over [0, n - 1 + extra]; extra covers the read-ahead and the settling.  LowPass
+  // filters the reference itself.  Deflection filters the reference's joint acceleration a (centred
+  // second differences on the sample grid), each joint's through its own filter, and the deflection is
+  // the compliance times the filtered acceleration.  With a tangential compliance a is split into the
+  // path-acceleration part q' s'' (q' = dq/ds, s'' from the arc length samples), deflecting with C_t,
+  // and the rest (the joint path's curvature at speed), deflecting with C.  With a coupled matrix the
+  // curvature part is split once more: its slow component over +- coupling_window (the steady load of
+  // plateaus and arcs) deflects with the matrix, the rest (corner pulses) with the per-joint C; a zero
+  // window gives all of it to the matrix.
   const bool split = deflection && sv.tangential_compliance_s2.has_value();
-  if (split && s_in.size() != r_in.size())
-    throw InvalidInputError("servo: a tangential compliance needs one arc length sample per reference sample");
-  std::vector<Vector6d> in;
+  const bool coupled = deflection && sv.compliance_matrix_s2.has_value();
+  const long half_window = coupled ? std::lround(sv.coupling_window_s / dt) : 0;
+  if ((split || half_window > 0) && s_in.size() != r_in.size())
+    throw InvalidInputError("servo: a tangential compliance or a coupling window needs one arc length sample per reference sample");
+  const Vector6d& Cd = sv.compliance_s2;
+  const Vector6d Ct = split ? *sv.tangential_compliance_s2 : Vector6d::Zero();
+  const Matrix6d Cm = coupled ? *sv.compliance_matrix_s2 : Matrix6d::Zero();
+  std::vector<Vector6d> curv, tang, slow;  // Deflection inputs (rad/s^2)
   if (deflection) {
-    in.assign(n, Vector6d::Zero());
-    const Vector6d dc = split ? Vector6d(*sv.tangential_compliance_s2 - sv.compliance_s2) : Vector6d::Zero();
+    curv.assign(n, Vector6d::Zero());
+    if (split) tang.assign(n, Vector6d::Zero());
     auto s_at = [&](long k) { return k < pad ? 0.0 : s_in[k - pad]; };
     for (long k = 1; k + 1 < n; ++k) {
       const Vector6d a = (r[k + 1] - 2.0 * r[k] + r[k - 1]) / (dt * dt);
-      in[k] = sv.compliance_s2.cwiseProduct(a);
-      if (!split) continue;
+      if (!split) {
+        curv[k] = a;
+        continue;
+      }
       const double ds = s_at(k + 1) - s_at(k - 1);
       const double sdd = (s_at(k + 1) - 2.0 * s_at(k) + s_at(k - 1)) / (dt * dt);
       // At rest (no arc length to differentiate over) all of the acceleration speeds the path up.
-      const Vector6d tangential = ds > 1e-9 ? Vector6d((r[k + 1] - r[k - 1]) / ds * sdd) : a;
-      in[k] += dc.cwiseProduct(tangential);
+      tang[k] = ds > 1e-9 ? Vector6d((r[k + 1] - r[k - 1]) / ds * sdd) : a;
+      curv[k] = a - tang[k];
+    }
+    if (coupled && half_window == 0) {
+      slow.swap(curv);
+    } else if (coupled) {
+      // The slow part is the current s'^2 times the s'^2-weighted moving average of q''(s): on plateaus
+      // and arcs the moving average of the curvature part, zero at rest (no deflection before the
+      // motion starts or after it stops).  Running sums, zeros beyond the ends.
+      slow.assign(n, Vector6d::Zero());
+      std::vector<double> v2(n, 0.0);
+      for (long k = 1; k + 1 < n; ++k) v2[k] = std::pow((s_at(k + 1) - s_at(k - 1)) / (2.0 * dt), 2);
+      Vector6d sum = Vector6d::Zero();
+      double sum_v2 = 0.0;
+      for (long k = -half_window; k < n; ++k) {
+        if (k + half_window < n) {
+          sum += curv[k + half_window];
+          sum_v2 += v2[k + half_window];
+        }
+        if (k >= 0) {
+          if (sum_v2 > 1e-12 * (1.0 + v2[k])) slow[k] = sum * (v2[k] / sum_v2);
+          if (k - half_window >= 0) {
+            sum -= curv[k - half_window];
+            sum_v2 -= v2[k - half_window];
+          }
+        }
+      }
+      for (long k = 0; k < n; ++k) curv[k] -= slow[k];
     }
   }
-  const std::vector<Vector6d>& u = deflection ? in : r;
   std::vector<SecondOrderStep> steps;
   steps.reserve(6);
   for (int j = 0; j < 6; ++j) steps.emplace_back(w[j], zeta[j], dt);
-  const Vector6d u_end = deflection ? Vector6d::Zero() : r_end;
+  // One bank of six filters (state x, x') per signal: the per-joint curvature part (or the reference),
+  // the path-acceleration part, the coupled slow part.
+  struct Bank {
+    const std::vector<Vector6d>* u;
+    Vector6d u_end, x, v;
+    std::vector<Vector6d> y;
+  };
+  std::vector<Bank> banks;
+  const Vector6d zero = Vector6d::Zero();
+  Bank* b_curv = nullptr;
+  Bank* b_tang = nullptr;
+  Bank* b_slow = nullptr;
+  banks.reserve(3);
+  if (!deflection) {
+    banks.push_back({&r, r_end, r.front(), zero, {}});
+  } else {
+    if (!curv.empty()) b_curv = &banks.emplace_back(Bank{&curv, zero, curv.front(), zero, {}});
+    if (split) b_tang = &banks.emplace_back(Bank{&tang, zero, tang.front(), zero, {}});
+    if (coupled) b_slow = &banks.emplace_back(Bank{&slow, zero, slow.front(), zero, {}});
+  }
   const long max_extra = static_cast<long>(std::ceil(5.0 / dt));
-  std::vector<Vector6d> y;
-  y.reserve(n + 64);
-  Vector6d x = u.front(), v = Vector6d::Zero();
-  y.push_back(x);
+  for (Bank& b : banks) {
+    b.y.reserve(n + 64);
+    b.y.push_back(b.x);
+  }
   long settled_at = -1;
   const long back_cover = static_cast<long>(std::ceil(std::max(0.0, -lead.minCoeff()))) + 1;
   // Settled: LowPass output within tol of the end; Deflection: deflection below tol / 10.
   const Vector6d settle = Vector6d::Constant(deflection ? 0.1 * tol : tol);
   for (long k = 1; k < n + max_extra; ++k) {
-    const Vector6d& u0 = k - 1 < n ? u[k - 1] : u_end;
-    const Vector6d& u1 = k < n ? u[k] : u_end;
-    for (int j = 0; j < 6; ++j) {
-      if (w[j] <= 0) {
-        x[j] = u1[j];
-        continue;
+    for (Bank& b : banks) {
+      const Vector6d& u0 = k - 1 < n ? (*b.u)[k - 1] : b.u_end;
+      const Vector6d& u1 = k < n ? (*b.u)[k] : b.u_end;
+      for (int j = 0; j < 6; ++j) {
+        if (w[j] <= 0) {
+          b.x[j] = u1[j];
+          continue;
+        }
+        const SecondOrderStep& st = steps[j];
+        const double xj = st.phi[0][0] * b.x[j] + st.phi[0][1] * b.v[j] + st.g0[0] * u0[j] + st.g1[0] * u1[j];
+        const double vj = st.phi[1][0] * b.x[j] + st.phi[1][1] * b.v[j] + st.g0[1] * u0[j] + st.g1[1] * u1[j];
+        b.x[j] = xj;
+        b.v[j] = vj;
       }
-      const SecondOrderStep& st = steps[j];
-      const double xj = st.phi[0][0] * x[j] + st.phi[0][1] * v[j] + st.g0[0] * u0[j] + st.g1[0] * u1[j];
-      const double vj = st.phi[1][0] * x[j] + st.phi[1][1] * v[j] + st.g0[1] * u0[j] + st.g1[1] * u1[j];
-      x[j] = xj;
-      v[j] = vj;
+      b.y.push_back(b.x);
     }
-    y.push_back(x);
     if (k >= n - 1) {
-      const bool done = ((x - u_end).cwiseAbs().array() <= settle.array()).all();
+      Vector6d off = deflection ? Vector6d::Zero() : Vector6d(banks[0].x - r_end);
+      if (b_curv) off += Cd.cwiseProduct(b_curv->x);
+      if (b_tang) off += Ct.cwiseProduct(b_tang->x);
+      if (b_slow) off += Cm * b_slow->x;
+      const bool done = (off.cwiseAbs().array() <= settle.array()).all();
       if (done && settled_at < 0) settled_at = k;
       if (!done) settled_at = -1;
       // Stop once settled and the most delayed joint's output window is covered.
       if (settled_at >= 0 && k >= n - 1 + back_cover) break;
     }
   }
-  const long ny = static_cast<long>(y.size());
+  const long ny = static_cast<long>(banks[0].y.size());
+  // Every joint's filter reads ahead by the same group delay (one filter for all, as fitted): the
+  // coupled deflection is the matrix times the filtered slow part, sample by sample.
+  const bool uniform_group = (group.array() == group[0]).all();
+  std::vector<Vector6d> slow_deflection;
+  if (b_slow && uniform_group) {
+    slow_deflection.reserve(b_slow->y.size());
+    for (const Vector6d& y : b_slow->y) slow_deflection.push_back(Cm * y);
+  }
   // Output until it has settled on the end.
   std::vector<Vector6d> out;
   out.reserve(ny);
@@ -171,9 +242,19 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
       if (deflection) {
         const double tr = static_cast<double>(i) - delay[j];
         const double rj = tr <= 0 ? r.front()[j] : (tr >= n - 1 ? r_end[j] : sample_at(r, tr, j));
-        o[j] = rj + sample_at(y, tr + group[j], j);
+        // Each source joint's filtered acceleration read ahead by its own filter's group delay.
+        double d = 0.0;
+        if (b_curv) d += Cd[j] * sample_at(b_curv->y, tr + group[j], j);
+        if (b_tang) d += Ct[j] * sample_at(b_tang->y, tr + group[j], j);
+        if (b_slow && uniform_group) {
+          d += sample_at(slow_deflection, tr + group[j], j);
+        } else if (b_slow) {
+          for (int k = 0; k < 6; ++k)
+            if (Cm(j, k) != 0.0) d += Cm(j, k) * sample_at(b_slow->y, tr + group[k], k);
+        }
+        o[j] = rj + d;
       } else {
-        o[j] = sample_at(y, static_cast<double>(i) + lead[j], j);
+        o[j] = sample_at(banks[0].y, static_cast<double>(i) + lead[j], j);
       }
     }
     out.push_back(o);

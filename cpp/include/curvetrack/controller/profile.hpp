@@ -112,6 +112,15 @@ struct ControllerProfile {
   /// then applies to the rest, q''(s) s'^2 (the joint path's curvature at speed).  Unset: one
   /// compliance for both.  ABB logs: straight-line plateaus and ramps deflect J1 differently.
   std::optional<Vector6d> servo_tangential_compliance_s2;
+  /// Deflection model, optional: a symmetric 6x6 compliance (s^2) coupling the joints, for the curvature
+  /// part of the acceleration (all of it without a tangential compliance), or with a coupling window
+  /// for its slow component.  ABB logs: constant-speed arcs bow 1.6-1.9x more than the per-joint model
+  /// predicts; on constant-speed stretches a coupled compliance leaves a quarter of the per-joint
+  /// model's unexplained deviation (J4 / J6 couple most).
+  std::optional<Matrix6d> servo_compliance_matrix_s2;
+  /// With the matrix: the matrix deflects with the curvature part's centred moving average over +- this
+  /// (s), servo_compliance_s2 with the rest (corner pulses); 0 = the matrix takes all of it.
+  double servo_coupling_window_s = 0.0;
   Vector6d servo_natural_frequency_rad_s = Vector6d::Zero();
   Vector6d servo_damping = Vector6d::Ones();
   Vector6d servo_delay_s = Vector6d::Zero();

@@ -8,7 +8,9 @@
 //    it also smooths the timing (ramps, speed dips at fine points).
 //  * Deflection: x_j(t) = r_j(t - delay_j) + C_j a_j(t - delay_j), a_j = the reference's joint
 //    acceleration through the same filter (group delay compensated); optionally with a compliance of
-//    its own for the path-acceleration part q'(s) s'' of a_j.  The deviation from the path is
+//    its own for the path-acceleration part q'(s) s'' of a_j, and a coupled 6x6 compliance for the
+//    slow component of the rest (its s'^2-weighted moving average: plateaus, arcs; the per-joint C_j
+//    keep the corner pulses).  The deviation from the path is
 //    proportional to the joint accelerations (what a linear regression of the recorded path
 //    deviation finds: straight lines bow with v^2, ramps and corners push the TCP along the
 //    acceleration); the filter keeps short acceleration pulses from giving full deflection, and the
@@ -29,6 +31,11 @@ struct ServoResponse {
   /// Deflection: compliance for the path-acceleration part q'(s) s'' of the joint acceleration (unset:
   /// compliance_s2 for all of it; needs the reference's arc length samples).
   std::optional<Vector6d> tangential_compliance_s2;
+  /// Deflection: a coupled (symmetric) compliance used instead of diag(compliance_s2).
+  std::optional<Matrix6d> compliance_matrix_s2;
+  /// With the matrix: it takes the curvature part's moving average over +- this (s), compliance_s2 the
+  /// rest; 0 = the matrix takes all of it.
+  double coupling_window_s = 0.0;
   Vector6d natural_frequency_rad_s = Vector6d::Zero();  ///< 0 = ideal (LowPass) / unfiltered (Deflection)
   Vector6d damping = Vector6d::Ones();
   Vector6d delay_s = Vector6d::Zero();
