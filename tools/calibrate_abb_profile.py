@@ -300,6 +300,8 @@ def write_yaml(values: dict) -> None:
             indent = " " * (len(key) + 5)
             rows = (",\n" + indent).join("[" + ", ".join(f"{v:.4g}" for v in row) + "]" for row in val)
             block = f"  {key}: [{rows}]"
+            if "coupling_window_s" in values and not re.search(r"^  coupling_window_s:", text, flags=re.M):
+                block += "\n  coupling_window_s: 0"  # its value is written below
             text, n = re.subn(rf"^  {key}:[ \t]*\[\[.*?\]\]", lambda m: block, text, count=1, flags=re.M | re.S)
             if n != 1:
                 text, n = re.subn(r"^(  tangential_compliance_s2:[^\n]*\n)", lambda m: m.group(1) + block + "\n", text, count=1, flags=re.M)
