@@ -80,6 +80,8 @@ void ControllerProfile::check() const {
   if (!(zone_segment_fraction > 0 && zone_segment_fraction <= 0.5))
     throw InvalidInputError("controller profile: zone_segment_fraction must be in (0, 0.5]");
   nonneg(cnt_blend_time_s, "cnt_blend_time_s");
+  if (!(servo_coupling_window_s >= 0 && servo_coupling_window_s <= 1.0))
+    throw InvalidInputError("controller profile: servo.coupling_window_s must be in [0, 1] s");
   nonneg(cnt_speed_exponent, "cnt_speed_exponent");
   for (int j = 0; j < 6; ++j) {
     if (!(servo_compliance_s2[j] >= 0 && servo_compliance_s2[j] <= 0.1))
@@ -97,8 +99,6 @@ void ControllerProfile::check() const {
           throw InvalidInputError("controller profile: servo.compliance_matrix_s2 must be symmetric (row " +
                                   std::to_string(j + 1) + ", column " + std::to_string(k + 1) + ")");
       }
-    if (j == 0 && !(servo_coupling_window_s >= 0 && servo_coupling_window_s <= 1.0))
-      throw InvalidInputError("controller profile: servo.coupling_window_s must be in [0, 1] s");
     if (!(servo_delay_s[j] >= 0 && servo_delay_s[j] <= 1.0))
       throw InvalidInputError("controller profile: servo.delay_s must be in [0, 1] s");
     if (!(servo_natural_frequency_rad_s[j] >= 0 && servo_natural_frequency_rad_s[j] <= 2000.0))

@@ -115,11 +115,12 @@ struct ControllerProfile {
   /// Deflection model, optional: a symmetric 6x6 compliance (s^2) coupling the joints, for the curvature
   /// part of the acceleration (all of it without a tangential compliance), or with a coupling window
   /// for its slow component.  ABB logs: constant-speed arcs bow 1.6-1.9x more than the per-joint model
-  /// predicts; on constant-speed stretches a coupled compliance leaves a quarter of the per-joint
-  /// model's unexplained deviation (J4 / J6 couple most).
+  /// predicts; on constant-speed stretches a coupled compliance leaves an RMS of 0.04 of the 0.15 mm
+  /// the kinematic path leaves.  Not set in the shipped profiles (docs/emulator_model.md, Known gaps).
   std::optional<Matrix6d> servo_compliance_matrix_s2;
-  /// With the matrix: the matrix deflects with the curvature part's centred moving average over +- this
-  /// (s), servo_compliance_s2 with the rest (corner pulses); 0 = the matrix takes all of it.
+  /// With the matrix: the matrix deflects with the curvature part's slow component (s'^2 times the
+  /// s'^2-weighted moving average of q''(s) over +- this, s), servo_compliance_s2 with the rest (corner
+  /// pulses); 0 = the matrix takes all of it.
   double servo_coupling_window_s = 0.0;
   Vector6d servo_natural_frequency_rad_s = Vector6d::Zero();
   Vector6d servo_damping = Vector6d::Ones();

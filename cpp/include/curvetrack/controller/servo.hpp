@@ -31,10 +31,11 @@ struct ServoResponse {
   /// Deflection: compliance for the path-acceleration part q'(s) s'' of the joint acceleration (unset:
   /// compliance_s2 for all of it; needs the reference's arc length samples).
   std::optional<Vector6d> tangential_compliance_s2;
-  /// Deflection: a coupled (symmetric) compliance used instead of diag(compliance_s2).
+  /// Deflection: a coupled (symmetric) compliance for the curvature part (with a window: its slow
+  /// component; compliance_s2 the rest).
   std::optional<Matrix6d> compliance_matrix_s2;
-  /// With the matrix: it takes the curvature part's moving average over +- this (s), compliance_s2 the
-  /// rest; 0 = the matrix takes all of it.
+  /// With the matrix: the half-width (s) of the slow component's s'^2-weighted moving average; 0 = the
+  /// matrix takes all of the curvature part.
   double coupling_window_s = 0.0;
   Vector6d natural_frequency_rad_s = Vector6d::Zero();  ///< 0 = ideal (LowPass) / unfiltered (Deflection)
   Vector6d damping = Vector6d::Ones();
