@@ -37,55 +37,62 @@ find_package(nanoflann REQUIRED)
 file(GLOB_RECURSE CURVETRACK_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cpp/src/*.cpp)
 file(GLOB_RECURSE CURVETRACK_HEADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cpp/include/curvetrack/*.hpp)
 
-if(CURVETRACK_BUILD_PYTHON)
-  # The extension embeds the core statically: one self-contained module per wheel.
-  add_library(curvetrack STATIC ${CURVETRACK_SOURCES})
-  set_target_properties(curvetrack PROPERTIES POSITION_INDEPENDENT_CODE ON)
-else()
-  add_library(curvetrack ${CURVETRACK_SOURCES})
-endif()
+# The core is compiled once, as position-independent objects: they make the C++ library (shared or
+# static, installed as a CMake package) and are embedded in the Python extension, so one build tree
+# serves ctest, the benchmarks and the wheel.
+add_library(curvetrack_objects OBJECT ${CURVETRACK_SOURCES})
+set_target_properties(curvetrack_objects PROPERTIES POSITION_INDEPENDENT_CODE ON)
+add_library(curvetrack $<TARGET_OBJECTS:curvetrack_objects>)
 add_library(curvetrack::curvetrack ALIAS curvetrack)
-target_include_directories(curvetrack
-  PUBLIC
-    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/cpp/include>
-    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  PRIVATE ${orocos_kdl_INCLUDE_DIRS})
-# KDL headers are part of the public API (KDL::Chain); Debian's KDL config defines no target.
-target_include_directories(curvetrack SYSTEM PUBLIC ${orocos_kdl_INCLUDE_DIRS})
-target_link_libraries(curvetrack
-  PUBLIC Eigen3::Eigen ${orocos_kdl_LIBRARIES} Threads::Threads
-  PRIVATE urdfdom::urdfdom_model ${CURVETRACK_NLOPT} yaml-cpp nlohmann_json::nlohmann_json nanoflann::nanoflann)
-target_compile_options(curvetrack PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wno-unused-parameter>)
+
+# Usage requirements shared by the objects (to compile them) and by the library (for its users).
+function(curvetrack_core_usage target)
+  target_include_directories(${target}
+    PUBLIC
+      $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/cpp/include>
+      $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  # KDL headers are part of the public API (KDL::Chain); Debian's KDL config defines no target.
+  target_include_directories(${target} SYSTEM PUBLIC ${orocos_kdl_INCLUDE_DIRS})
+  target_link_libraries(${target}
+    PUBLIC Eigen3::Eigen ${orocos_kdl_LIBRARIES} Threads::Threads
+    PRIVATE urdfdom::urdfdom_model ${CURVETRACK_NLOPT} yaml-cpp nlohmann_json::nlohmann_json nanoflann::nanoflann)
+endfunction()
+curvetrack_core_usage(curvetrack_objects)
+curvetrack_core_usage(curvetrack)
+target_compile_options(curvetrack_objects PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wno-unused-parameter>)
 # Where robot models are looked up by name when no search path is given.
-target_compile_definitions(curvetrack PRIVATE
+target_compile_definitions(curvetrack_objects PRIVATE
   CURVETRACK_INSTALL_ROBOTS_DIR="${CMAKE_INSTALL_FULL_DATADIR}/curvetrack/robots"
   CURVETRACK_SOURCE_ROBOTS_DIR="${PROJECT_SOURCE_DIR}/robots")
 set_target_properties(curvetrack PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 
+# The C++ package (component cpp): library, headers, robots, CMake config.
+install(TARGETS curvetrack EXPORT curvetrackTargets COMPONENT cpp
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY cpp/include/curvetrack DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT cpp)
+install(DIRECTORY robots/ DESTINATION ${CMAKE_INSTALL_DATADIR}/curvetrack/robots COMPONENT cpp)
+install(EXPORT curvetrackTargets NAMESPACE curvetrack::
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/curvetrack COMPONENT cpp)
+configure_package_config_file(cmake/curvetrackConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/curvetrackConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/curvetrack)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/curvetrackConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/curvetrackConfig.cmake ${PROJECT_BINARY_DIR}/curvetrackConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/curvetrack COMPONENT cpp)
+
+# The Python extension (component python, the only one the wheel installs) embeds the core's objects:
+# one self-contained module per wheel.
 if(CURVETRACK_BUILD_PYTHON)
   set(PYBIND11_FINDPYTHON ON)
   find_package(pybind11 CONFIG REQUIRED)
   file(GLOB CURVETRACK_BINDINGS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bindings/*.cpp)
-  pybind11_add_module(_core MODULE ${CURVETRACK_BINDINGS})
-  target_link_libraries(_core PRIVATE curvetrack)
-  install(TARGETS _core DESTINATION curvetrack)
-  install(DIRECTORY robots/ DESTINATION curvetrack/robots)
-else()
-  install(TARGETS curvetrack EXPORT curvetrackTargets
-    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
-    RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-  install(DIRECTORY cpp/include/curvetrack DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-  install(DIRECTORY robots/ DESTINATION ${CMAKE_INSTALL_DATADIR}/curvetrack/robots)
-  install(EXPORT curvetrackTargets NAMESPACE curvetrack::
-    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/curvetrack)
-  configure_package_config_file(cmake/curvetrackConfig.cmake.in
-    ${PROJECT_BINARY_DIR}/curvetrackConfig.cmake
-    INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/curvetrack)
-  write_basic_package_version_file(${PROJECT_BINARY_DIR}/curvetrackConfigVersion.cmake
-    COMPATIBILITY SameMinorVersion)
-  install(FILES ${PROJECT_BINARY_DIR}/curvetrackConfig.cmake ${PROJECT_BINARY_DIR}/curvetrackConfigVersion.cmake
-    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/curvetrack)
+  pybind11_add_module(_core MODULE ${CURVETRACK_BINDINGS} $<TARGET_OBJECTS:curvetrack_objects>)
+  curvetrack_core_usage(_core)
+  install(TARGETS _core DESTINATION curvetrack COMPONENT python)
+  install(DIRECTORY robots/ DESTINATION curvetrack/robots COMPONENT python)
 endif()
 
 if(CURVETRACK_BUILD_TESTS)

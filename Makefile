@@ -13,10 +13,10 @@ SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 APT_PACKAGES := g++ cmake ninja-build pkg-config libeigen3-dev liborocos-kdl-dev liburdfdom-dev \
 	libnlopt-cxx-dev libgtest-dev libyaml-cpp-dev libnanoflann-dev nlohmann-json3-dev python3-dev python3-venv
-PIP_PACKAGES := "numpy>=1.22" "scipy>=1.9" "pyyaml>=6" "pytest>=7" "scikit-build-core>=0.9" "pybind11>=2.12" "toppra==0.6.10"
+PIP_PACKAGES := "numpy>=1.22" "scipy>=1.9" "pyyaml>=6" "pytest>=7" "pytest-xdist>=3" "scikit-build-core>=0.9" "pybind11>=2.12" "toppra==0.6.10"
 
-SOURCES := $(shell find cpp bindings python robots cmake -type f 2>/dev/null) CMakeLists.txt pyproject.toml
-CPP_SOURCES := $(shell find cpp robots cmake tests/cpp examples bench/cpp -type f 2>/dev/null) CMakeLists.txt
+SOURCES := $(shell find cpp bindings python robots cmake tests/cpp examples bench/cpp -type f 2>/dev/null) \
+	CMakeLists.txt pyproject.toml
 
 .PHONY: test demo bench deps cpp-test py-test clean
 test: cpp-test py-test
@@ -24,7 +24,7 @@ test: cpp-test py-test
 demo: $(STAMPS)/python-package
 	$(VPY) -m curvetrack demo
 
-bench: $(STAMPS)/python-package $(STAMPS)/cpp-build
+bench: $(STAMPS)/python-package
 	$(CPP_BUILD)/bench/cpp/bench_kinematics
 	$(VPY) bench/kinematics.py
 	$(VPY) bench/curves.py
@@ -58,21 +58,19 @@ $(STAMPS)/venv: $(STAMPS)/apt Makefile
 	$(VPY) -m pip install -q $(PIP_PACKAGES)
 	@touch $@
 
-# The package is rebuilt incrementally (scikit-build-core keeps build/<wheel tag>) when a source changes.
+# One CMake tree (build/cpp) serves the wheel, ctest and the C++ benchmarks, so the core compiles once:
+# pip builds it with the tests and benchmarks switched on and installs the extension (component python);
+# it is rebuilt incrementally when a source changes. A C++-only build needs no Python: see the README.
 $(STAMPS)/python-package: $(STAMPS)/venv $(SOURCES)
-	$(VPY) -m pip install -q --no-build-isolation --no-deps .
+	CMAKE_BUILD_PARALLEL_LEVEL=$(JOBS) $(VPY) -m pip install -q --no-build-isolation --no-deps \
+	  -C build-dir=$(CPP_BUILD) -C cmake.define.CURVETRACK_BUILD_TESTS=ON -C cmake.define.CURVETRACK_BUILD_BENCH=ON .
 	@touch $@
 
-$(STAMPS)/cpp-build: $(STAMPS)/apt $(CPP_SOURCES)
-	cmake -S . -B $(CPP_BUILD) -G Ninja -DCURVETRACK_BUILD_TESTS=ON -DCURVETRACK_BUILD_BENCH=ON > /dev/null
-	cmake --build $(CPP_BUILD) -j $(JOBS)
-	@touch $@
-
-cpp-test: $(STAMPS)/cpp-build
+cpp-test: $(STAMPS)/python-package
 	cd $(CPP_BUILD) && ctest --output-on-failure -j $(JOBS)
 
 py-test: $(STAMPS)/python-package cpp-test
-	$(VPY) -m pytest -q
+	$(VPY) -m pytest -q -n $(JOBS)
 
 clean:
 	rm -rf build $(VENV)

@@ -1,6 +1,7 @@
 # Installs the build into WORK_DIR/prefix, configures and builds examples/cpp against it, runs it.
 file(REMOVE_RECURSE ${WORK_DIR})
-execute_process(COMMAND ${CMAKE_CMD} --install ${BUILD_DIR} --prefix ${WORK_DIR}/prefix
+# Only the C++ package (component cpp): it must be complete without the Python extension.
+execute_process(COMMAND ${CMAKE_CMD} --install ${BUILD_DIR} --prefix ${WORK_DIR}/prefix --component cpp
   RESULT_VARIABLE rc)
 if(rc)
   message(FATAL_ERROR "cmake --install failed (${rc})")
