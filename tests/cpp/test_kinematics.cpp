@@ -8,8 +8,10 @@
 #include "curvetrack/error.hpp"
 #include "curvetrack/kinematics.hpp"
 #include "curvetrack/poe_kinematics.hpp"
+#include "test_support.hpp"
 
 using namespace curvetrack;
+using namespace curvetrack::testing;
 
 namespace {
 
@@ -160,6 +162,39 @@ TEST(PoeKinematics, MatchesKdlAndNewtonRecoversTheJoints) {
   Pose bad = Pose::Identity();
   bad.translation().x() = NAN;
   EXPECT_THROW(PoeKinematics(r, bad), InvalidInputError);
+}
+
+TEST(PoeKinematics, TiltedAxesMatchKdl) {
+  // The shipped arms have every joint axis along a base axis at q = 0.  Tilting the base joint's frame
+  // makes all six axes general, and a 1e-15 rad tilt of joint 3 leaves ~1e-15 residues off the axis:
+  // the product of exponentials must still match KDL.
+  namespace fs = std::filesystem;
+  const fs::path d = scratch_dir("poe_axes");
+  fs::copy(fs::path(CURVETRACK_SOURCE_DIR) / "robots" / "abb_irb6640_180_255", d / "r", fs::copy_options::recursive);
+  std::string urdf = read_file(d / "r" / "robot.urdf");
+  for (const auto& [rpy, nth] : {std::pair<std::string, int>{"0.1 0.2 0.3", 0}, {"1e-15 0 0", 2}}) {
+    std::size_t at = 0;
+    for (int k = 0; k <= nth; ++k) at = urdf.find("rpy=\"0 0 0\"", k == 0 ? 0 : at + 1);
+    ASSERT_NE(at, std::string::npos);
+    urdf.replace(at, 11, "rpy=\"" + rpy + "\"");
+  }
+  write_file(d / "r" / "robot.urdf", urdf);
+  const RobotModel r = RobotModel::load((d / "r").string());
+  Kinematics kdl(r, "paint_gun");
+  const PoeKinematics poe(r, r.tool("paint_gun").flange_T_tcp);
+  std::mt19937 rng(5);
+  for (int t = 0; t < 100; ++t) {
+    const Vector6d q = random_q(r, rng);
+    Pose Tk;
+    Jacobian6d Jk, J;
+    kdl.fk_jacobian(q, Tk, Jk);
+    Pose Tp;
+    poe.fk_jacobian(q, Tp, J);
+    EXPECT_LT((Tp.translation() - Tk.translation()).norm(), 1e-8);
+    EXPECT_LT((Tp.linear() - Tk.linear()).norm(), 1e-11);
+    EXPECT_LT((J - Jk).cwiseAbs().maxCoeff(), 1e-8);
+  }
+  fs::remove_all(d);
 }
 
 TEST(PoeKinematics, NewtonStopsOnTheStepSizeWithinItsResidualBound) {

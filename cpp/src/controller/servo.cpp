@@ -27,9 +27,9 @@ inline double sample_at(const std::vector<Vector6d>& y, double k, int j) {
   const long n = static_cast<long>(y.size());
   if (k <= 0) return y.front()[j];
   if (k >= n - 1) return y.back()[j];
-  const double fl = std::floor(k);
-  const long k0 = static_cast<long>(fl);
-  const double f = k - fl;
+  // k > 0 here, so truncation is the floor (std::floor costs a dozen instructions without SSE4.1).
+  const long k0 = static_cast<long>(k);
+  const double f = k - static_cast<double>(k0);
   return (1.0 - f) * y[k0][j] + f * y[k0 + 1][j];
 }
 
@@ -165,7 +165,13 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
   }
   std::vector<SecondOrderStep> steps;
   steps.reserve(6);
-  for (int j = 0; j < 6; ++j) steps.emplace_back(w[j], zeta[j], dt);
+  for (int j = 0; j < 6; ++j) {
+    // Joints usually share one filter: integrate its step matrices once.
+    if (j > 0 && w[j] == w[j - 1] && zeta[j] == zeta[j - 1])
+      steps.push_back(steps.back());
+    else
+      steps.emplace_back(w[j], zeta[j], dt);
+  }
   // One bank of six filters (state x, x') per signal: the per-joint curvature part (or the reference),
   // the path-acceleration part, the coupled slow part.
   struct Bank {

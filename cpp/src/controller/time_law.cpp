@@ -305,7 +305,6 @@ TimeLaw::TimeLaw(const Path& path, const RobotModel& robot, const ControllerProf
       const double ds = s_[i + 1] - s_[i];
       if (ds <= 0) continue;
       const double a = (v2[i + 1] - v2[i]) / (2.0 * ds);
-      const std::size_t before = cells.size();
       if (a > 0 && std::abs(a - acc[i]) <= rel * acc[i]) {
         cells.push_back({s_[i], s_[i + 1], v_[i], v_[i + 1], 1, acc[i]});
       } else if (a < 0 && std::abs(-a - dec[i]) <= rel * dec[i]) {
@@ -321,8 +320,7 @@ TimeLaw::TimeLaw(const Path& path, const RobotModel& robot, const ControllerProf
       } else {
         cells.push_back({s_[i], s_[i + 1], v_[i], v_[i + 1], 0, 0.0});
       }
-      cell_node.resize(cells.size(), i);
-      (void)before;
+      while (cell_node.size() < cells.size()) cell_node.push_back(i);
     }
     // A peak between an acceleration and a braking lies inside one cell: split it at the peak speed
     // (accelerate at the ramp's rate, then brake at the braking's) instead of a linear speed change.
