@@ -4,6 +4,7 @@
     python tools/calibrate_abb_profile.py --data ../shared/rsdata [--evals 150] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --servo-split-only [--split-evals 600] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --servo-matrix-only [--ridge 0.01] [--window 0.15] [--write]
+    python tools/calibrate_abb_profile.py --data ../shared/rsdata --arc-only [--arc-grid 0,4e-5,...] [--write]
 
 Only the recordings in --data are used (the shared RobotStudio logs, ../shared/rsdata).  Steps:
  1. log clock: median plateau TCP speed / programmed speed over the v50..v1000 runs -> log_clock_factor;
@@ -32,6 +33,9 @@ Only the recordings in --data are used (the shared RobotStudio logs, ../shared/r
     per-joint compliance (--ridge, relative to the mean diagonal of the normal matrix) so that
     directions the stretches hardly excite (the wrist's) stay per-joint; the window (--window) is not
     fitted.  Check it with --exclude (leave cases out) and bench/fidelity.py.
+ 7. (--arc-only, on the profile as it is) the arc term servo.arc_compliance_s2 (circle interiors bow
+    toward the centre by K v^2 / R): a scan of --arc-grid on the servo terms of the objective (as in
+    step 5), all runs at v300..vmax; the best grid value is kept.
 The net delay (0.022 s) does not change any metric measured from the motion start and is not fitted.
 Prints the fitted values (and with --write updates the yaml in place).  Needs the staged curvetrack
 package on PYTHONPATH and bench/fidelity.py (imported from the repository).
@@ -292,6 +296,22 @@ def servo_split_fit(ctxs, evals: int, start: np.ndarray | None = None) -> dict:
                 tangential_compliance_s2=[float(v) for v in t0 * np.exp(res.x[6:])])
 
 
+def arc_scan(ctxs, grid) -> dict:
+    runs = [(ctx, row) for ctx in ctxs for row in F.read_index(ctx.dir) if row["speed"] in ("v300", "v500", "v1000", "v1500", "vmax")]
+    best = None
+    for K in grid:
+        for ctx in ctxs:
+            ctx.profile.servo_arc_compliance_s2 = K
+            ctx.controller = core.Controller(ctx.robot, ctx.tool, ctx.profile)
+        groups = run_groups(ctxs, runs)
+        f = score(groups, cycle_time=False)
+        meds = "  ".join(f"{sp} {np.median([r['mm_mean'] for r in rr]):.4f}" for sp, rr in sorted(groups.items(), key=lambda g: F.speed_key(g[0])))
+        print(f"arc_compliance_s2 {K:.3g}: objective {f:.3f}  (median mean mismatch {meds})")
+        if best is None or f < best[0]:
+            best = (f, K)
+    return dict(arc_compliance_s2=float(best[1]))
+
+
 def write_yaml(values: dict) -> None:
     text = YAML.read_text()
     for key, val in values.items():
@@ -331,12 +351,16 @@ def main() -> int:
     ap.add_argument("--ridge", type=float, default=0.01, help="step 6: ridge toward the per-joint compliance")
     ap.add_argument("--window", type=float, default=0.15, help="step 6: coupling window (s)")
     ap.add_argument("--start-compliance", default="", help="6 comma-separated C_j (s^2) to start both parts from")
+    ap.add_argument("--arc-only", action="store_true", help="only step 7, on the profile as it is")
+    ap.add_argument("--arc-grid", default="0,4e-5,8e-5,1e-4,1.2e-4,1.6e-4", help="step 7: arc compliances to scan (s^2)")
     ap.add_argument("--exclude", default="", help="comma-separated case names left out of the fit (to check it on them)")
     args = ap.parse_args()
     left_out = {c for c in args.exclude.split(",") if c}
     cases = sorted(d for d in args.data.iterdir() if (d / "program.json").exists() and d.name not in left_out)
     ctxs = [F.CaseContext(c) for c in cases]
-    if args.servo_matrix_only:
+    if args.arc_only:
+        values = arc_scan(ctxs, [float(v) for v in args.arc_grid.split(",")])
+    elif args.servo_matrix_only:
         C = coupled_regression(ctxs, ridge=args.ridge)
         values = dict(compliance_matrix_s2=[[float(c) for c in row] for row in C], coupling_window_s=args.window)
     elif args.servo_split_only:

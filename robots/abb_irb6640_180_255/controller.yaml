@@ -49,6 +49,10 @@ servo:
   natural_frequency_rad_s: [164.3, 164.3, 164.3, 164.3, 164.3, 164.3]
   damping: 1.16
   delay_s: 0.022
+  # Circle interiors bow toward the centre by a further arc_compliance_s2 x v^2 / R (MoveC only: the
+  # recorded arcs bow 1.6-1.9x more than the joint-space model; corners and lines do not): a scan of
+  # 0 / 8e-5 / 1e-4 / 1.2e-4 s^2 on the median path mismatch of all runs (step 7).
+  arc_compliance_s2: 1.0e-4
 fitted: >-
   tools/calibrate_abb_profile.py on ../shared/rsdata (9 cases, 239 RobotStudio runs), 2026-12-13:
   log clock from plateau speeds; servo compliances by least squares of the recorded path deviation on
@@ -56,5 +60,6 @@ fitted: >-
   acceleration filter, max_normal_acceleration_mm_s2 and joint_acceleration_scale by Nelder-Mead on
   median path mismatch, cycle-time error and (v300, v500) max-error prediction (runs fine, z1..z500 at
   v300..vmax, 199 runs); the compliance split in curvature and path-acceleration parts by Nelder-Mead
-  on its servo terms (--servo-split-only, same runs).  Geometry constants (start_factor, linear_weight,
+  on its servo terms (--servo-split-only, same runs); the arc term by a scan on the median path
+  mismatch (--arc-only, 2026-12-21).  Geometry constants (start_factor, linear_weight,
   corner_min_time_s, acceleration caps) measured on the logs (rsdata README and docs/emulator_model.md).

@@ -792,3 +792,53 @@ TEST(Controller, CouplingWindowGivesTheMatrixTheSlowCurvaturePartOnly) {
     EXPECT_NE(std::string(e.what()).find("coupling_window_s"), std::string::npos);
   }
 }
+
+TEST(Controller, ArcComplianceBowsCircleInteriorsTowardTheCentreOnly) {
+  // One MoveC (radius 150 mm) between two MoveL at v1000, with and without the arc term: mid-arc the
+  // TCP moves toward the centre by K v^2 / R; the lines before and after the arc do not move.
+  const RobotModel r = abb();
+  Kinematics kin(r, "paint_gun");
+  ControllerProfile base = ControllerProfile::for_robot(r);
+  base.servo_arc_compliance_s2 = 0.0;
+  ControllerProfile with = base;
+  const double K = 2e-4;
+  with.servo_arc_compliance_s2 = K;
+  const Controller c0(r, r.tool("paint_gun").flange_T_tcp, base), c1(r, r.tool("paint_gun").flange_T_tcp, with);
+  const Pose T0 = kin.fk(home());
+  Program p;
+  p.robot = r.name();
+  p.tool = "paint_gun";
+  p.start_joints_rad = home();
+  const Pose a = shifted(T0, {0, 200, 0});
+  const Pose via = shifted(a, {0, 150, 150}), b = shifted(a, {0, 300, 0});
+  const Pose e = shifted(b, {0, 200, 0});
+  p.primitives.push_back(Primitive::move_l(Target::from_pose(a), abb_speed("v1000"), abb_zone("z10")));
+  p.primitives.push_back(Primitive::move_c(Target::from_pose(via), Target::from_pose(b), abb_speed("v1000"), abb_zone("z10")));
+  p.primitives.push_back(Primitive::move_l(Target::from_pose(e), abb_speed("v1000"), abb_zone("fine")));
+  EmulationOptions o;
+  o.tcp = true;
+  const EmulationResult r0 = c0.run(p, o), r1 = c1.run(p, o);
+  ASSERT_EQ(r0.t.size(), r1.t.size());  // the timing is the reference's: unchanged
+  const Eigen::Vector3d centre = a.translation() + Eigen::Vector3d(0, 150, 0);
+  double mid_shift = 0.0, mid_expected = 0.0, line_shift = 0.0;
+  for (Eigen::Index k = 0; k < r0.tcp_position.rows(); ++k) {
+    const Eigen::Vector3d p0 = r0.tcp_position.row(k).transpose(), p1 = r1.tcp_position.row(k).transpose();
+    const double along_y = p0.y() - a.translation().y();
+    if (r0.primitive[k] == 1 && std::abs(along_y - 150.0) < 5.0) {
+      // Shift toward the centre (positive) against the expected K v^2 / R at this sample's speed.
+      mid_shift = (p1 - p0).dot((centre - p0).normalized());
+      const double v = r0.tcp_speed_mm_s[k];
+      mid_expected = K * v * v / 150.0;
+    }
+    if ((r0.primitive[k] == 0 && along_y < -30.0) || (r0.primitive[k] == 2 && along_y > 330.0))
+      line_shift = std::max(line_shift, (p1 - p0).norm());
+  }
+  ASSERT_GT(mid_expected, 0.5);  // the arc runs near 1000 mm/s: about 1.3 mm
+  EXPECT_NEAR(mid_shift, mid_expected, 0.1 * mid_expected);
+  EXPECT_LT(line_shift, 1e-9);
+  // Out of range: named.
+  ControllerProfile bad = base;
+  bad.servo_arc_compliance_s2 = -1e-4;
+  const std::string msg = curvetrack::testing::message_of<InvalidInputError>([&] { bad.check(); });
+  EXPECT_CONTAINS(msg, "servo.arc_compliance_s2");
+}

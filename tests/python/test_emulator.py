@@ -229,3 +229,34 @@ def test_coupled_compliance_matrix_is_a_profile_parameter(abb, tmp_path):
     bad.write_text(text.replace("servo:\n", "servo:\n  compliance_matrix_s2: [[0, 0, 0, 0, 0, 0], [1, 2]" + ", [0, 0, 0, 0, 0, 0]" * 4 + "]\n", 1))
     with pytest.raises(Exception, match="compliance_matrix_s2 row 2"):
         core.ControllerProfile.load(str(bad))
+
+
+def test_arc_compliance_is_a_profile_parameter_that_moves_only_circles(abb, tmp_path):
+    # The shipped ABB profile bows MoveC interiors (servo.arc_compliance_s2); MoveL programs are the same
+    # with it set to zero, a MoveC program is not.
+    shipped = core.ControllerProfile.for_robot(abb)
+    assert shipped.servo_arc_compliance_s2 > 0
+    off = core.ControllerProfile.for_robot(abb)
+    off.servo_arc_compliance_s2 = 0.0
+    lines, _ = line_program(abb, Q0, [(0, 300, 0), (0, 200, -100)], core.abb_speed("v1000"), core.abb_zone("z10"))
+    tool = core.program_tool(abb, lines)
+    qa = np.asarray(core.Controller(abb, tool, shipped).run(lines).q)
+    qb = np.asarray(core.Controller(abb, tool, off).run(lines).q)
+    assert qa.shape == qb.shape and np.array_equal(qa, qb)
+    T0 = core.Kinematics(abb, "paint_gun").fk(Q0)
+    via, end = T0.copy(), T0.copy()
+    via[:3, 3] += [0, 150, 150]
+    end[:3, 3] += [0, 300, 0]
+    arc = core.Program(robot=abb.name, tool="paint_gun", start_joints_rad=Q0)
+    arc.append(core.Primitive.move_c(core.Target(pose=via), core.Target(pose=end), core.abb_speed("v1000"), core.abb_zone("fine")))
+    qc = np.asarray(core.Controller(abb, tool, shipped).run(arc).q)
+    qd = np.asarray(core.Controller(abb, tool, off).run(arc).q)
+    assert qc.shape == qd.shape and np.abs(qc - qd).max() > 1e-5
+    off.servo_arc_compliance_s2 = float("nan")
+    with pytest.raises(ValueError, match="arc_compliance_s2"):
+        off.check()
+    text = (REPO / "robots" / "abb_irb6640_180_255" / "controller.yaml").read_text()
+    bad = tmp_path / "controller.yaml"
+    bad.write_text(text.replace("arc_compliance_s2: 1.0e-4", "arc_compliance_s2: strong"))
+    with pytest.raises(Exception, match="arc_compliance_s2"):
+        core.ControllerProfile.load(str(bad))

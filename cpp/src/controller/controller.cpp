@@ -1,7 +1,10 @@
 #include "curvetrack/controller/controller.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
+
+#include <Eigen/LU>
 
 #include "curvetrack/controller/abb.hpp"
 #include "curvetrack/controller/fanuc.hpp"
@@ -10,6 +13,10 @@
 #include "curvetrack/error.hpp"
 
 namespace curvetrack::controller {
+
+namespace {
+constexpr double kArcFadeMm = 10.0;  // the arc term fades in / out over this much of a circle's interior
+}  // namespace
 
 Pose program_tool(const RobotModel& robot, const Program& program) {
   if (program.tool_frame) return program.tool_frame->to_pose();
@@ -100,9 +107,25 @@ EmulationResult Controller::run(const Program& program, const EmulationOptions& 
   sr.reserve(n_ref + 1);
   prims.reserve(n_ref + 1);
   Vector6d qref = start;
+  // The arc term of the servo model: the TCP deflection toward the centre on circle interiors (mm) per
+  // reference sample, kept sparse (most programs have no circles).
+  const bool arc_term = opt.dynamics && profile_.servo_model == ServoModel::Deflection && profile_.servo_arc_compliance_s2 > 0;
+  std::vector<std::pair<long, Eigen::Vector3d>> arc_shift;
   for (long k = 0; k <= n_ref; ++k) {
     double s, v;
     law.evaluate(k * dt_ctrl, s, v);
+    if (arc_term) {
+      const PathSpan& sp = path.spans()[path.span_at(s)];
+      const PathPiece& pc = path.pieces()[sp.piece];
+      if (sp.kind == PathSpan::Kind::Interior && pc.kind == PlannedMove::Kind::Circle && pc.radius > 0) {
+        const Eigen::Vector3d p = pc.position(sp.sigma0 + (s - sp.s0) - pc.sigma0);
+        // Faded in and out over 10 mm (smoothstep) so that the corner paths join without a step.
+        const double f = std::clamp(std::min(s - sp.s0, sp.s1 - s) / kArcFadeMm, 0.0, 1.0);
+        const double v_log = v * profile_.log_clock_factor;  // mm/s of the log's clock
+        const double mag = profile_.servo_arc_compliance_s2 * v_log * v_log / pc.radius * f * f * (3.0 - 2.0 * f);
+        if (mag > 0) arc_shift.push_back({k, (pc.center - p) * (mag / pc.radius)});
+      }
+    }
     int prm = 0;
     qref = k == 0 ? start : law.reference(s, &prm);
     if (k == 0) law.reference(0.0, &prm);
@@ -123,6 +146,18 @@ EmulationResult Controller::run(const Program& program, const EmulationOptions& 
       const long k = std::clamp(i - offset, 0L, nr - 1);
       qr2[i] = qr[k];
       pr2[i] = prims[k];
+    }
+    // Arc term: the TCP shift mapped to the joints through the Jacobian at the tracked joints.
+    for (const auto& [k, dx] : arc_shift) {
+      const long i = k + offset;
+      if (i < 0 || i >= static_cast<long>(qs.size())) continue;
+      Pose T;
+      Jacobian6d J;
+      kin_.fk_jacobian(qs[i], T, J);
+      Vector6d e = Vector6d::Zero();
+      e.head<3>() = dx;
+      const Vector6d dq = J.partialPivLu().solve(e);
+      if (dq.allFinite()) qs[i] += dq;
     }
     qr.swap(qr2);
     prims.swap(pr2);

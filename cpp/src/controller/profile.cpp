@@ -83,6 +83,8 @@ void ControllerProfile::check() const {
   if (!(servo_coupling_window_s >= 0 && servo_coupling_window_s <= 1.0))
     throw InvalidInputError("controller profile: servo.coupling_window_s must be in [0, 1] s");
   nonneg(cnt_speed_exponent, "cnt_speed_exponent");
+  if (!(servo_arc_compliance_s2 >= 0 && servo_arc_compliance_s2 <= 0.01))
+    throw InvalidInputError("controller profile: servo.arc_compliance_s2 must be in [0, 0.01] s^2");
   for (int j = 0; j < 6; ++j) {
     if (!(servo_compliance_s2[j] >= 0 && servo_compliance_s2[j] <= 0.1))
       throw InvalidInputError("controller profile: servo.compliance_s2 must be in [0, 0.1] s^2");
@@ -195,6 +197,7 @@ ControllerProfile ControllerProfile::load(const std::string& file) {
     p.servo_compliance_matrix_s2 = c;
   }
   p.servo_coupling_window_s = number(sv, "coupling_window_s", p.servo_coupling_window_s, file, "servo");
+  p.servo_arc_compliance_s2 = number(sv, "arc_compliance_s2", p.servo_arc_compliance_s2, file, "servo");
   p.servo_natural_frequency_rad_s = vector6(sv, "natural_frequency_rad_s", p.servo_natural_frequency_rad_s, file, "servo");
   p.servo_damping = vector6(sv, "damping", p.servo_damping, file, "servo");
   p.servo_delay_s = vector6(sv, "delay_s", p.servo_delay_s, file, "servo");

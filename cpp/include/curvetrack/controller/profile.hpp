@@ -122,6 +122,11 @@ struct ControllerProfile {
   /// s'^2-weighted moving average of q''(s) over +- this, s), servo_compliance_s2 with the rest (corner
   /// pulses); 0 = the matrix takes all of it.
   double servo_coupling_window_s = 0.0;
+  /// Deflection model: circle interiors (MoveC) additionally bow toward the centre by this times
+  /// v^2 / R (mm; v the reference TCP speed, R the radius), faded in and out over the first and last
+  /// 10 mm of the interior.  ABB logs: the arcs bow more than the joint-space model predicts, and
+  /// neither corners nor lines show it (a term on every curved stretch overshoots the corners).
+  double servo_arc_compliance_s2 = 0.0;
   Vector6d servo_natural_frequency_rad_s = Vector6d::Zero();
   Vector6d servo_damping = Vector6d::Ones();
   Vector6d servo_delay_s = Vector6d::Zero();
