@@ -108,7 +108,8 @@ EmulationResult Controller::run(const Program& program, const EmulationOptions& 
   prims.reserve(n_ref + 1);
   Vector6d qref = start;
   // The arc term of the servo model: the TCP deflection toward the centre on circle interiors (mm) per
-  // reference sample, kept sparse (most programs have no circles).
+  // reference sample, kept sparse (most programs have no circles).  It is here, not in servo.cpp,
+  // because it needs the path's circles and the kinematics.
   const bool arc_term = opt.dynamics && profile_.servo_model == ServoModel::Deflection && profile_.servo_arc_compliance_s2 > 0;
   std::vector<std::pair<long, Eigen::Vector3d>> arc_shift;
   for (long k = 0; k <= n_ref; ++k) {

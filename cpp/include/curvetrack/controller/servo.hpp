@@ -15,6 +15,9 @@
 //    deviation finds: straight lines bow with v^2, ramps and corners push the TCP along the
 //    acceleration); the filter keeps short acceleration pulses from giving full deflection, and the
 //    reference timing passes unchanged.
+// The Deflection model's arc term (ControllerProfile::servo_arc_compliance_s2, a Cartesian bow of circle
+// interiors) needs the path geometry, which this joint-space model does not see: Controller::run adds it
+// to the tracked joints.
 #pragma once
 
 #include <optional>
