@@ -5,6 +5,7 @@ tracking is checked with the independent KDL kinematics; the placement search ru
 (the full search is in bench/redundancy.py)."""
 from __future__ import annotations
 
+import warnings
 
 import numpy as np
 import pytest
@@ -175,29 +176,54 @@ def test_runouts_prolong_the_curve_along_its_end_tangents():
 
 
 def test_runout_search_leaves_the_program_room_to_stay_at_speed(fanuc):
-    # FANUC on curve 1: the search without run-outs puts the curve's end at the edge of the workspace;
-    # the 100 mm run-out of the program then crawls (joint 3 at its acceleration limit) and the speed on
-    # the curve stops being uniform.  Searched with the run-outs, the same budget leaves them room.
-    # (Shown with the search of the minimum-norm roll, 0.2 rad margins, 150 generations; the default
-    # search, with roll bias, leaves room on this curve even without run-outs: no contrast there.)
+    # FANUC on curve 1.  A part pose that leaves the curve's end at the edge of the workspace (a pose a
+    # search without run-outs found, moved 130 mm on along the curve's end tangent): the curve itself is
+    # tracked, but its program cannot run on past the end and the speed on the curve stops being uniform.
+    # The search with run-outs sees them: at that pose it finds nothing, 50 mm short of it the run-outs
+    # pull its objective down, and its own result runs at a uniform speed.  (Fixed poses, so that the
+    # contrast does not hang on where one differential-evolution run lands on a given platform.)
     from curvetrack import _core, adjustment, pipeline
     curve = ct.builtin_curve("curve1")
-    published = dict(roll_bias_knots=0, limit_margin_rad=0.2, maxiter=150, refine_algorithm="bobyqa",
-                     refine_evaluations=300)
-    cv = {}
-    for runout in (0.0, 100.0):
-        pl = placement.optimize_placement(fanuc, curve, "paint_gun", seed=1, threads=2, runout_mm=runout, **published)
-        assert pl.positions.shape == np.asarray(curve.positions).shape and pl.arc_length[0] == 0.0
-        assert pl.runout_mm == runout
+    P = np.asarray(curve.positions)
+
+    def speed_cv(pl):
+        assert pl.positions.shape == P.shape and pl.arc_length[0] == 0.0
         kin = ct.Kinematics(fanuc, "paint_gun")
         for i in (0, len(pl.joints) // 2, len(pl.joints) - 1):
             assert np.linalg.norm(kin.fk(pl.joints[i])[:3, 3] - pl.positions[i]) < 1e-3
-        _, program = pipeline.make_program(fanuc, pl, "paint_gun", segment_length_mm=10.0, extension_mm=100.0)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # "the program is not extended": expected at the edge
+            _, program = pipeline.make_program(fanuc, pl, "paint_gun", segment_length_mm=10.0, extension_mm=100.0)
         run = _core.Controller(fanuc, "paint_gun").run(adjustment.with_tcp_speed(program, 300.0), tcp=True)
         rep = ct.TrackingEvaluator(pl.positions, pl.normals).evaluate(
             run.t, run.tcp_position, np.ascontiguousarray(run.tcp_rotation[:, :, 2]))
-        cv[runout] = rep.summary.speed_cv
-    assert cv[0.0] > 0.05 and cv[100.0] < 0.02, cv
+        return rep.summary.speed_cv
+
+    found = np.array([[0.5125, 0.3224, 0.7959, 527.48], [0.3256, -0.9306, 0.1672, 96.39],
+                      [0.7945, 0.1734, -0.5819, 1549.34], [0.0, 0.0, 0.0, 1.0]])
+    u, _, vt = np.linalg.svd(found[:3, :3])
+    found[:3, :3] = u @ vt
+    end_tangent = found[:3, :3] @ (P[-1] - P[-20])
+    end_tangent /= np.linalg.norm(end_tangent)
+
+    def moved(mm):
+        T = found.copy()
+        T[:3, 3] += mm * end_tangent
+        return T
+
+    edge = placement.fixed_pose_placement(fanuc, curve, moved(130.0), "paint_gun")
+    assert edge.min_speed_limit_mm_s > 250.0 and speed_cv(edge) > 0.05
+    with pytest.raises(ct.UnreachableError, match="no tool roll and IK branch track the curve"):
+        placement.fixed_pose_placement(fanuc, curve, moved(130.0), "paint_gun", runout_mm=100.0)
+    near, near_runout = (placement.fixed_pose_placement(fanuc, curve, moved(50.0), "paint_gun", runout_mm=r)
+                         for r in (0.0, 100.0))
+    assert near_runout.runout_mm == 100.0 and near_runout.positions.shape == P.shape
+    assert near_runout.search_min_speed_mm_s < 0.8 * near.search_min_speed_mm_s
+
+    published = dict(roll_bias_knots=0, limit_margin_rad=0.2, maxiter=150, refine_algorithm="bobyqa",
+                     refine_evaluations=300)
+    searched = placement.optimize_placement(fanuc, curve, "paint_gun", seed=1, threads=2, runout_mm=100.0, **published)
+    assert searched.runout_mm == 100.0 and speed_cv(searched) < 0.02
 
 
 def test_placement_rejects_bad_input():
