@@ -95,16 +95,20 @@ void init_controller(py::module_& m) {
       .def_property_readonly("profile", &Controller::profile)
       .def_property_readonly("flange_T_tcp", [](const Controller& c) { return to_matrix(c.flange_T_tcp()); })
       .def("run",
-           [](const Controller& c, const Program& p, std::optional<Vector6d> start, bool tcp, bool dynamics) {
+           [](const Controller& c, const Program& p, std::optional<Vector6d> start, bool tcp, bool dynamics,
+              bool closed_form_ik) {
              EmulationOptions o;
              o.start_joints = start;
              o.tcp = tcp;
              o.dynamics = dynamics;
+             o.closed_form_ik = closed_form_ik;
              py::gil_scoped_release release;
              return c.run(p, o);
            },
            py::arg("program"), py::arg("start_joints") = py::none(), py::arg("tcp") = false, py::arg("dynamics") = true,
-           "Emulates a program from start_joints (default: the program's); tcp=True fills the TCP pose/speed");
+           py::arg("closed_form_ik") = true,
+           "Emulates a program from start_joints (default: the program's); tcp=True fills the TCP pose/speed; "
+           "closed_form_ik=False tracks the path by Newton iterations only");
   m.def("program_tool", [](const RobotModel& r, const Program& p) { return to_matrix(curvetrack::controller::program_tool(r, p)); },
         py::arg("robot"), py::arg("program"), "flange_T_tcp (4x4) a program runs with");
 }

@@ -73,24 +73,26 @@ int main() {
   controller::EmulationOptions opt;
   controller::EmulationResult res = ctl.run(prog, opt);  // warm-up, and the emulated duration
   // Blocks of runs: the machine's other load only ever slows a block down, so the best block is the
-  // closest to the core's own speed; the median shows the spread.
+  // closest to the core's own speed; the median shows the spread.  The Newton-only IK route is timed
+  // in alternating blocks, so that both see the same machine.
   const int reps = 20, blocks = 7;
-  std::vector<double> rate(blocks);
-  for (int b = 0; b < blocks; ++b) {
+  std::vector<double> rate[2];
+  for (int b = 0; b < 2 * blocks; ++b) {
+    controller::EmulationOptions o = opt;
+    o.closed_form_ik = b % 2 == 0;
     const double t0 = thread_seconds();
     double emulated = 0.0;
-    for (int r = 0; r < reps; ++r) {
-      res = ctl.run(prog, opt);
-      emulated += res.cycle_time_s;
-    }
-    rate[b] = emulated / (thread_seconds() - t0);
+    for (int r = 0; r < reps; ++r) emulated += ctl.run(prog, o).cycle_time_s;
+    rate[b % 2].push_back(emulated / (thread_seconds() - t0));
   }
-  std::sort(rate.begin(), rate.end());
+  for (auto& r : rate) std::sort(r.begin(), r.end());
   std::printf("emulator: %d primitives on curve 1, v500 z10, path %.1f mm, emulated %.3f s, %zu samples\n", n_prim,
               res.path_length_mm, res.cycle_time_s, res.t.size());
   std::printf("emulator: %.0f emulated s per CPU s, best of %d blocks of %d runs (median %.0f, worst %.0f; target >= 2000), "
               "%.2f ms per run (best)\n",
-              rate.back(), blocks, reps, rate[blocks / 2], rate.front(), 1e3 * res.cycle_time_s / rate.back());
+              rate[0].back(), blocks, reps, rate[0][blocks / 2], rate[0].front(), 1e3 * res.cycle_time_s / rate[0].back());
+  std::printf("emulator, Newton IK only (closed_form_ik = false): %.0f emulated s per CPU s (median %.0f)\n",
+              rate[1].back(), rate[1][blocks / 2]);
   std::printf("warnings: %zu\n", res.warnings.size());
   return 0;
 }

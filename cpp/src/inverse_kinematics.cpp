@@ -299,7 +299,8 @@ struct Core {
 struct BaseSolution {
   Vector6d q;
   IkBranch branch;
-  bool check = false;  // residual must be verified by FK
+  bool check = false;       // residual must be verified by FK
+  bool degenerate = false;  // at a shoulder, elbow or wrist singularity: a conventional choice of angles
 };
 
 // Why a side (front/back) of the arm has no analytic solution.
@@ -380,8 +381,19 @@ bool polish(const Core& c, const Pose& target, Vector6d& q) {
   return pe <= kAcceptPositionMm && re <= kAcceptRotationRad;
 }
 
-// Analytic solutions of every branch (angles in (-pi, pi]), before limits and turn variants.
-void solve_base(const Core& c, const Pose& target, BaseSet& set) {
+// |a - b| modulo one turn, in [0, pi] (a in (-pi, pi], b any finite angle).
+inline double turn_distance(double a, double b) {
+  double d = a - b;
+  while (d > kPi) d -= kTwoPi;
+  while (d < -kPi) d += kTwoPi;
+  return std::abs(d);
+}
+
+// Analytic solutions of every branch (angles in (-pi, pi]), before limits and turn variants.  With
+// `near`, only the arm solutions (q1..q3) within `near_rad` of it, turns aside, are kept: their
+// wrists are not computed (path tracking needs the one branch it is on).
+void solve_base(const Core& c, const Pose& target, BaseSet& set, const Vector6d* near = nullptr,
+                double near_rad = 0.0) {
   set.n = 0;
   const Eigen::Matrix3d RT = target.linear();
   const Eigen::Vector3d pw = RT * c.tcp_wc + target.translation();
@@ -413,6 +425,7 @@ void solve_base(const Core& c, const Pose& target, BaseSet& set) {
     double c1 = px * r + py * c.lateral;
     double s1 = py * r - px * c.lateral;
     const double n1 = std::sqrt(c1 * c1 + s1 * s1);
+    const bool shoulder_singular = !(n1 > 1e-24);
     if (n1 > 1e-24) {
       c1 /= n1;
       s1 /= n1;
@@ -422,6 +435,7 @@ void solve_base(const Core& c, const Pose& target, BaseSet& set) {
       s1 = 0.0;
     }
     const double q1 = fast_atan2(s1, c1);
+    if (near && turn_distance(q1, (*near)[0]) > near_rad) continue;
 
     const double X = r - c.sx, Z = pz - c.sz;
     const double d2 = X * X + Z * Z;
@@ -466,6 +480,7 @@ void solve_base(const Core& c, const Pose& target, BaseSet& set) {
       double c2 = X * ex + Z * ez;
       double s2 = ex * Z - ez * X;
       const double n2 = std::sqrt(c2 * c2 + s2 * s2);
+      const bool elbow_singular = !(n2 > 1e-24);
       if (n2 > 1e-24) {
         c2 /= n2;
         s2 /= n2;
@@ -475,6 +490,9 @@ void solve_base(const Core& c, const Pose& target, BaseSet& set) {
       }
       const double phi2 = fast_atan2(s2, c2);
       const double phi3 = fast_atan2(s3, c3);
+      if (near && (turn_distance(wrap_near(-c.sigma2 * phi2), (*near)[1]) > near_rad ||
+                   turn_distance(wrap_near(-c.sigma3 * phi3), (*near)[2]) > near_rad))
+        continue;
       const double c23 = c2 * c3 - s2 * s3;
       const double s23 = s2 * c3 + c2 * s3;
 
@@ -509,6 +527,7 @@ void solve_base(const Core& c, const Pose& target, BaseSet& set) {
       a.branch.elbow_up = up;
       a.branch.wrist_flip = false;
       a.check = clamped || !c.exact;
+      a.degenerate = shoulder_singular || elbow_singular || !(hyp > kWristSingular);
 
       BaseSolution& b = set.s[set.n++];
       b = a;
@@ -664,6 +683,32 @@ int InverseKinematics::solve(const Pose& base_T_tcp, std::vector<IkSolution>& ou
     expand(c, robot_, b, out);
   }
   return static_cast<int>(out.size());
+}
+
+bool InverseKinematics::track_near(const Pose& base_T_tcp, Vector6d& q, double max_step_rad) const {
+  const Core& c = derived_->core;
+  if (!c.exact || !base_T_tcp.matrix().allFinite() || !q.allFinite()) return false;
+  BaseSet set;
+  solve_base(c, base_T_tcp, set, &q, max_step_rad);
+  const BaseSolution* best = nullptr;
+  double bd = max_step_rad;
+  for (int i = 0; i < set.n; ++i) {
+    double d = 0.0;
+    for (int j = 0; j < 6 && d <= bd; ++j) d = std::max(d, turn_distance(set.s[i].q[j], q[j]));
+    if (d <= bd) {
+      bd = d;
+      best = &set.s[i];
+    }
+  }
+  // A clamped or singular solution is a convention, not the continuation of the path: Newton decides.
+  if (!best || best->check || best->degenerate) return false;
+  for (int j = 0; j < 6; ++j) {
+    double d = best->q[j] - q[j];
+    while (d > kPi) d -= kTwoPi;
+    while (d < -kPi) d += kTwoPi;
+    q[j] += d;
+  }
+  return true;
 }
 
 std::vector<IkSolution> InverseKinematics::solve(const Pose& base_T_tcp) const {

@@ -178,25 +178,49 @@ TEST(WaypointAdjustment, LoopLowersTheExecutedErrorAndKeepsTheBestProgram) {
 // neighbourhood; holding +-10 mm around each peak down too ends lower.  Single programs scatter (dense
 // MoveL of curve 1 at 250 / 350 mm/s: 0.31 / 0.40 and 0.43 / 1.02 mm without the window, 0.36 / 0.32
 // and 0.46 / 0.51 mm with it for 100 / 200 moves), so the test takes the four together.
+// The residual window, one gradient step at a time: from the error-direction step's program (where
+// the loop hands over to the gradient), a step fitted within +-10 mm of the peaks leaves a lower max
+// error than one fitted to the peaks alone on most equal-MoveL programs (50-200 moves, 250-450 mm/s)
+// and a lower total.  Step by step, because a whole loop's outcome hinges on which steps it accepts,
+// and that can flip between errors a few um apart (as between the emulator's two IK routes, which
+// agree to 1e-7 rad).  The loop itself, with the window, at least halves the error.
 TEST(WaypointAdjustment, ResidualWindowHoldsThePeaksNeighbourhoodDown) {
   const controller::Controller ctl(abb(), gun(), controller::ControllerProfile::for_robot(abb()));
   const TrackingEvaluator ev(curve1().positions_mm, curve1().normals);
   const WaypointAdjuster adj(ctl, ev);
+  const InverseKinematics ik(abb(), gun());
+  const AdjustmentOptions defaults;
+  int cases = 0, window_lower = 0;
   double total[2] = {0, 0};
+  for (int n : {50, 100, 150, 200})
+    for (double v : {250.0, 350.0, 450.0}) {
+      const Program p0 = equal_movel_program(n, v);
+      controller::EmulationResult exe;
+      TrackingReport rep0, rep1;
+      adj.measure(p0, defaults.emulation, exe, rep0);
+      const Program p1 = compensate_errors(p0, ik, rep0, ev.curve(), defaults.compensation);
+      adj.measure(p1, defaults.emulation, exe, rep1);
+      double after[2];
+      for (int k = 0; k < 2; ++k) {
+        GradientOptions g;
+        g.residual_window_mm = k == 0 ? 0.0 : 10.0;
+        TrackingReport rep2;
+        adj.measure(adj.gradient_step(p1, rep1, g, defaults.emulation), defaults.emulation, exe, rep2);
+        after[k] = rep2.summary.max_position_error_mm;
+        total[k] += after[k];
+      }
+      window_lower += after[1] < after[0];
+      ++cases;
+    }
+  EXPECT_GE(window_lower, cases * 3 / 4) << "of " << cases;
+  EXPECT_LT(total[1], 0.9 * total[0]);
   for (int n : {100, 200})
     for (double v : {250.0, 350.0}) {
-      const Program p = equal_movel_program(n, v);
-      for (int k = 0; k < 2; ++k) {
-        AdjustmentOptions o;
-        o.gradient.residual_window_mm = k == 0 ? 0.0 : 10.0;
-        const AdjustmentResult r = adj.run(p, o);
-        total[k] += r.tracking.summary.max_position_error_mm;
-        EXPECT_LT(r.tracking.summary.max_position_error_mm, 0.5 * r.history.front().max_position_error_mm)
-            << n << " moves at " << v << " mm/s, window " << o.gradient.residual_window_mm;
-        EXPECT_EQ(r.history.back().stage, 2);
-      }
+      const AdjustmentResult r = adj.run(equal_movel_program(n, v));
+      EXPECT_LT(r.tracking.summary.max_position_error_mm, 0.5 * r.history.front().max_position_error_mm)
+          << n << " moves at " << v << " mm/s";
+      EXPECT_EQ(r.history.back().stage, 2);
     }
-  EXPECT_LT(total[1], 0.85 * total[0]);
 }
 
 TEST(WaypointAdjustment, BadInputIsNamed) {

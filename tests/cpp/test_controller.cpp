@@ -56,6 +56,23 @@ Program line_program(const RobotModel& robot, const Vector6d& q0, const std::vec
   return p;
 }
 
+// A MoveJ turning joint 1 by 0.3 rad from home(), then a MoveC (zone `circle_zone`) through T1 +
+// (0, 100, 100) to T1 + (0, 200, 0), T1 the TCP pose after the MoveJ (returned in *T1).
+Program joint_move_and_circle(const RobotModel& r, const Zone& circle_zone, Pose* T1) {
+  Kinematics kin(r, "paint_gun");
+  Program p;
+  p.robot = r.name();
+  p.tool = "paint_gun";
+  p.start_joints_rad = home();
+  Vector6d q1 = home();
+  q1[0] += 0.3;
+  p.primitives.push_back(Primitive::move_j(q1, abb_speed("v500"), abb_zone("z50")));
+  *T1 = kin.fk(q1);
+  p.primitives.push_back(Primitive::move_c(Target::from_pose(shifted(*T1, {0, 100, 100})),
+                                           Target::from_pose(shifted(*T1, {0, 200, 0})), abb_speed("v500"), circle_zone));
+  return p;
+}
+
 double distance_to_segment(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   const Eigen::Vector3d ab = b - a;
   const double u = std::clamp((p - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
@@ -173,17 +190,9 @@ TEST(Controller, DynamicsBowsTheFastPathAndEndsAtTheTarget) {
 TEST(Controller, JointMoveAndCircle) {
   const RobotModel r = abb();
   const Controller ctl(r, "paint_gun");
-  Kinematics kin(r, "paint_gun");
-  Program p;
-  p.robot = r.name();
-  p.tool = "paint_gun";
-  p.start_joints_rad = home();
-  Vector6d q1 = home();
-  q1[0] += 0.3;
-  p.primitives.push_back(Primitive::move_j(q1, abb_speed("v500"), abb_zone("z50")));
-  const Pose T1 = kin.fk(q1);
-  const Pose via = shifted(T1, {0, 100, 100}), end = shifted(T1, {0, 200, 0});
-  p.primitives.push_back(Primitive::move_c(Target::from_pose(via), Target::from_pose(end), abb_speed("v500"), abb_zone("fine")));
+  Pose T1;
+  const Program p = joint_move_and_circle(r, abb_zone("fine"), &T1);
+  const Pose end = shifted(T1, {0, 200, 0});
   const EmulationResult res = ctl.run(p, kinematic());
   EXPECT_TRUE(res.q.allFinite());
   EXPECT_LT((res.tcp_position.bottomRows<1>().transpose() - end.translation()).norm(), 1e-6);
@@ -841,4 +850,70 @@ TEST(Controller, ArcComplianceBowsCircleInteriorsTowardTheCentreOnly) {
   bad.servo_arc_compliance_s2 = -1e-4;
   const std::string msg = curvetrack::testing::message_of<InvalidInputError>([&] { bad.check(); });
   EXPECT_CONTAINS(msg, "servo.arc_compliance_s2");
+}
+
+// The analytic IK tracks the path to the joints Newton converges to: whole runs agree to 1e-6 rad on
+// lines with corners, a joint move and a circle, at both vendors, near the wrist singularity.  (Newton
+// stops after a step below 1e-4 rad, ~1e-7 rad short of the exact joints the closed form gives.)
+TEST(Controller, ClosedFormIkTracksTheJointsNewtonConvergesTo) {
+  const RobotModel r = abb(), f = RobotModel::load("fanuc_m710ic_70", kSearch);
+  std::vector<std::pair<const RobotModel*, Program>> cases;
+  cases.push_back({&r, line_program(r, home(), {{0, 200, 0}, {0, 100, -100}, {50, 0, 50}}, abb_speed("v1000"), abb_zone("z20"))});
+  {
+    Pose T1;
+    Program p = joint_move_and_circle(r, abb_zone("z10"), &T1);
+    p.primitives.push_back(Primitive::move_l(Target::from_pose(shifted(T1, {0, 200, -150})), abb_speed("v500"), abb_zone("fine")));
+    cases.push_back({&r, p});
+  }
+  Vector6d near_singular = home();
+  near_singular[4] = 0.01;
+  cases.push_back({&r, line_program(r, near_singular, {{0, 0, 20}, {0, 30, 0}}, abb_speed("v100"), abb_zone("z5"))});
+  Vector6d qf;
+  qf << 0.0, 0.2, 0.1, 0.0, 0.7, 0.0;
+  {
+    Kinematics kf(f, "paint_gun");
+    const Pose T0 = kf.fk(qf), A = shifted(T0, {0, 300, 0}), B = shifted(A, {0, 0, -300});
+    Program p;
+    p.robot = f.name();
+    p.tool = "paint_gun";
+    p.start_joints_rad = qf;
+    p.primitives.push_back(Primitive::move_l(Target::from_pose(A), fanuc_speed(800), fanuc_cnt(50)));
+    p.primitives.push_back(Primitive::move_l(Target::from_pose(B), fanuc_speed(800), fanuc_fine()));
+    cases.push_back({&f, p});
+  }
+  for (std::size_t c = 0; c < cases.size(); ++c) {
+    const Controller ctl(*cases[c].first, "paint_gun");
+    EmulationOptions newton;
+    newton.closed_form_ik = false;
+    const EmulationResult a = ctl.run(cases[c].second), b = ctl.run(cases[c].second, newton);
+    ASSERT_EQ(a.q.rows(), b.q.rows()) << "case " << c;
+    EXPECT_EQ(a.primitive, b.primitive) << "case " << c;
+    EXPECT_EQ(a.warnings.size(), b.warnings.size()) << "case " << c;
+    EXPECT_LT((a.q - b.q).cwiseAbs().maxCoeff(), 1e-6) << "case " << c;
+    EXPECT_LT((a.q_reference - b.q_reference).cwiseAbs().maxCoeff(), 1e-6) << "case " << c;
+    EXPECT_GT((a.q - b.q).cwiseAbs().maxCoeff(), 0.0) << "case " << c << ": the options must take different routes";
+  }
+}
+
+// A speed peak between two fine points passed on the way (equal accelerations up and down: the peak
+// can land exactly on a planning node) is one truncated ramp whether rounding puts the peak a hair
+// before or after the node: the same cycle time for both IK routes and for start joints 1e-9 rad
+// apart, over segment lengths that move the peak through the node grid.
+TEST(Controller, PeakBetweenFinePointsDoesNotHangOnRounding) {
+  const RobotModel r = abb();
+  const Controller ctl(r, "paint_gun");
+  EmulationOptions newton;
+  newton.closed_form_ik = false;
+  for (double L = 80.0; L <= 120.0; L += 2.0) {
+    const Program p = line_program(r, home(), {{0, L, 0}, {0, L, 0}, {0, L, 0}}, abb_speed("v1000"), abb_zone("fine"));
+    const EmulationResult a = ctl.run(p), b = ctl.run(p, newton);
+    EXPECT_EQ(a.q.rows(), b.q.rows()) << L << " mm";
+    EXPECT_LT((a.q_reference - b.q_reference).cwiseAbs().maxCoeff(), 1e-6) << L << " mm";
+    for (double dq : {1e-9, -1e-9}) {
+      EmulationOptions o;
+      o.start_joints = home();
+      (*o.start_joints)[0] += dq;
+      EXPECT_EQ(ctl.run(p, o).q.rows(), a.q.rows()) << L << " mm, start " << dq << " rad off";
+    }
+  }
 }

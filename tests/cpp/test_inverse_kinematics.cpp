@@ -445,3 +445,69 @@ TEST(InverseKinematics, NearlySphericalWristIsPolishedNumerically) {
   }
   EXPECT_GT(checked, 200);
 }
+
+// Path tracking: from a seed near a configuration, its exact joints, in the seed's turns; no answer
+// (seed untouched) where the closed form is not the path's continuation.
+TEST(InverseKinematics, TrackNearReturnsTheSeedsConfigurationOrNothing) {
+  for (const char* name : {"abb_irb6640_180_255", "fanuc_m710ic_70"}) {
+    const RobotModel robot = RobotModel::load(name);
+    Kinematics kin(robot, "paint_gun");
+    const InverseKinematics ik(robot, "paint_gun");
+    std::mt19937 rng(8);
+    // Seeds a few mrad off (a path's predicted joints are closer); configurations with another
+    // solution within 0.05 rad (near a singularity) are left out: either could be the nearer one.
+    std::uniform_real_distribution<double> small(-0.005, 0.005);
+    int tracked = 0;
+    for (int i = 0; i < 400; ++i) {
+      const Vector6d q = random_within_limits(robot, rng);
+      if (std::abs(std::sin(q[4])) < 1e-2 || elbow_sine(robot, q) < 1e-2) continue;
+      const Pose pose = kin.fk(q);
+      bool isolated = true;
+      for (const IkSolution& s : ik.solve(pose)) {
+        const double d = joint_distance(s.q, q);
+        isolated &= d < 1e-9 || d > 0.05;
+      }
+      if (!isolated) continue;
+      Vector6d turned = q;
+      turned[5] += (i % 2 ? 2 : -2) * M_PI;  // another turn of joint 6: tracking keeps it
+      for (const Vector6d& exact : {q, turned}) {
+        Vector6d seed = exact;
+        for (int j = 0; j < 6; ++j) seed[j] += small(rng);
+        ASSERT_TRUE(ik.track_near(pose, seed)) << name << ": " << q.transpose();
+        EXPECT_LT((seed - exact).cwiseAbs().maxCoeff(), 1e-9) << name << ": " << q.transpose();
+      }
+      // A seed beyond the step (1 rad away on joint 1): no solution that near.
+      Vector6d far = q;
+      far[0] += 1.0;
+      const Vector6d far_before = far;
+      EXPECT_FALSE(ik.track_near(pose, far, 0.5));
+      EXPECT_EQ(far, far_before);
+      ++tracked;
+    }
+    EXPECT_GT(tracked, 250) << name;
+    // The wrist at its singularity, a pose out of reach, non-finite input: false, seed untouched.
+    Vector6d qs;
+    qs << 0.2, 0.1, -0.3, 0.4, 0.0, 0.5;
+    Vector6d seed = qs;
+    EXPECT_FALSE(ik.track_near(kin.fk(qs), seed));
+    EXPECT_EQ(seed, qs);
+    Pose out = kin.fk(qs);
+    out.translation() *= 5.0;
+    EXPECT_FALSE(ik.track_near(out, seed));
+    Pose bad = kin.fk(qs);
+    bad.translation().x() = NAN;
+    EXPECT_FALSE(ik.track_near(bad, seed));
+    EXPECT_EQ(seed, qs);
+  }
+  // A chain that only approximates the structure: the closed form is not exact, Newton must decide.
+  const RobotModel abb = RobotModel::load("abb_irb6640_180_255");
+  RobotModel robot("almost_spherical", abb_like_chain(1e-4), abb.limits());
+  robot.add_tool(abb.tool("paint_gun"));
+  const InverseKinematics ik(robot, "paint_gun");
+  Kinematics kin(robot, "paint_gun");
+  Vector6d q;
+  q << 0.2, 0.4, 0.1, 0.3, 0.9, -0.4;
+  Vector6d seed = q;
+  EXPECT_FALSE(ik.track_near(kin.fk(q), seed));
+  EXPECT_EQ(seed, q);
+}

@@ -65,6 +65,14 @@ def test_bit_identical_and_dynamics_leave_the_line(abb, abb_ctl):
     assert 1e-5 < dq < 0.05
 
 
+def test_closed_form_and_newton_ik_routes_reach_the_same_joints(abb, abb_ctl):
+    prog, _ = line_program(abb, Q0, [(0, 300, 0), (0, 200, -200)], core.abb_speed("v1000"), core.abb_zone("z20"))
+    a, b = abb_ctl.run(prog), abb_ctl.run(prog, closed_form_ik=False)
+    qa, qb = np.asarray(a.q), np.asarray(b.q)
+    assert qa.shape == qb.shape and list(a.primitive) == list(b.primitive)
+    assert 0 < np.abs(qa - qb).max() < 1e-6  # two routes (Newton stops ~1e-7 rad short), one answer
+
+
 def test_warnings_and_errors_name_the_primitive(abb, abb_ctl):
     prog, _ = line_program(abb, Q0, [(0, 100, 0), (0, 0, 0)], core.abb_speed("v100"), core.abb_zone("z10"))
     res = abb_ctl.run(prog)

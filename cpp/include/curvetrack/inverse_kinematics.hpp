@@ -65,6 +65,14 @@ class InverseKinematics {
   /// throws UnreachableError if that branch has none.
   IkSolution on_branch(const Pose& base_T_tcp, const IkBranch& branch, const Vector6d* seed = nullptr) const;
 
+  /// Path tracking: the exact closed-form solution nearest the joints `q`, written to q, each joint's
+  /// turn chosen nearest q's (joint limits are not applied: a tracked path checks them itself).
+  /// Returns false, q unchanged, where the closed form is not the continuation of the path: no
+  /// solution within `max_step_rad` (max joint difference) of q, a pose at or beyond the edge of
+  /// reach, a chain that only approximates the structure, a shoulder, elbow or wrist singularity;
+  /// the caller then falls back to Newton.  No argument checks (hot path): non-finite input gives false.
+  bool track_near(const Pose& base_T_tcp, Vector6d& q, double max_step_rad = 0.5) const;
+
   /// Branch of a joint vector (as solve() would label it).
   IkBranch branch_of(const Vector6d& q) const;
 

@@ -26,6 +26,8 @@ Pose program_tool(const RobotModel& robot, const Program& program) {
 Controller::Controller(const RobotModel& robot, const Pose& flange_T_tcp, ControllerProfile profile)
     : robot_(robot), flange_T_tcp_(flange_T_tcp), profile_(std::move(profile)), kin_(robot, flange_T_tcp) {
   profile_.check();
+  if (InverseKinematics::structure_problem(robot).empty())
+    closed_form_ = std::make_shared<const InverseKinematics>(robot, flange_T_tcp);
 }
 
 Controller::Controller(const RobotModel& robot, const std::string& tool)
@@ -90,7 +92,7 @@ EmulationResult Controller::run(const Program& program, const EmulationOptions& 
   }
 
   // 2. Geometry and time law.
-  const Path path(kin_, profile_, start, moves, res.warnings);
+  const Path path(kin_, profile_, start, moves, res.warnings, opt.closed_form_ik ? closed_form_.get() : nullptr);
   const TimeLaw law(path, robot_, profile_, start, res.warnings);
   res.path_length_mm = path.length();
   res.sample_period_s = profile_.sample_period_s;

@@ -113,9 +113,15 @@ Vector6d PathPiece::joints(double sigma) const {
 
 // ---- Path --------------------------------------------------------------------------------------
 
+double Path::solve_near(const Pose& target, Vector6d& q, int max_iterations, double final_step_rad) const {
+  if (closed_form_ && closed_form_->track_near(target, q)) return 0.0;
+  return kin_.solve_near(target, q, max_iterations, final_step_rad);
+}
+
 Path::Path(const PoeKinematics& kin, const ControllerProfile& profile, const Vector6d& start,
-           const std::vector<PlannedMove>& moves, std::vector<EmulationWarning>& warnings)
-    : kin_(kin), profile_(profile), moves_(moves) {
+           const std::vector<PlannedMove>& moves, std::vector<EmulationWarning>& warnings,
+           const InverseKinematics* closed_form)
+    : kin_(kin), closed_form_(closed_form), profile_(profile), moves_(moves) {
   if (moves.empty()) throw InvalidInputError("controller: the program has no motion primitives");
   Pose prev_pose = kin.fk(start);
   Vector6d prev_q = start;
@@ -227,7 +233,7 @@ Path::Path(const PoeKinematics& kin, const ControllerProfile& profile, const Vec
       const Vector6d q_before = q;
       if (walk_rate_valid && (walk_rate * (p.length / steps)).cwiseAbs().maxCoeff() < 0.05)
         q += walk_rate * (p.length / steps);
-      const double err = kin.solve_near(make_pose(p.position(sg), p.orientation(sg)), q, 12, kNodeFinalStepRad);
+      const double err = solve_near(make_pose(p.position(sg), p.orientation(sg)), q, 12, kNodeFinalStepRad);
       walk_rate = (q - q_before) / (p.length / steps);
       walk_rate_valid = true;
       if (!(err < 1e-3) || !q.allFinite())
@@ -409,7 +415,7 @@ Path::Path(const PoeKinematics& kin, const ControllerProfile& profile, const Vec
             // Walk from the seed's parameter to sg_from, then along the nodes.
             for (int k = 0; k < n; ++k) {
               const double sg = sg_from + (sg_to - sg_from) * k * h;
-              const double err = kin.solve_near(make_pose(pc.position(sg), pc.orientation(sg)), qq, 12);
+              const double err = solve_near(make_pose(pc.position(sg), pc.orientation(sg)), qq, 12);
               if (!(err < 1e-3))
                 throw UnreachableError(prim(pc.primitive) + ": corner path leaves the reachable space");
               out[k] = qq;
@@ -425,7 +431,7 @@ Path::Path(const PoeKinematics& kin, const ControllerProfile& profile, const Vec
           const int st = std::max(1, static_cast<int>(std::ceil(din / kWalkStepMm)));
           for (int k = 1; k <= st; ++k) {
             const double sg = p.length - din * double(k) / st;
-            kin.solve_near(make_pose(p.position(sg), p.orientation(sg)), seed_in, 12);
+            solve_near(make_pose(p.position(sg), p.orientation(sg)), seed_in, 12);
           }
         }
         Vector6d seed_out = piece_q_start[i + 1];
@@ -433,7 +439,7 @@ Path::Path(const PoeKinematics& kin, const ControllerProfile& profile, const Vec
           const int st = std::max(1, static_cast<int>(std::ceil(dout / kWalkStepMm)));
           for (int k = 1; k <= st; ++k) {
             const double sg = -dout * double(k) / st;
-            kin.solve_near(make_pose(q.position(sg), q.orientation(sg)), seed_out, 12);
+            solve_near(make_pose(q.position(sg), q.orientation(sg)), seed_out, 12);
           }
         }
         const auto qin = joint_track(p, seed_in, p.length - din, p.length + din);
@@ -524,7 +530,7 @@ PathSample Path::evaluate(double s, Vector6d& q) const {
     const double sigma = sp.sigma0 + (s - sp.s0);
     if (pc.cartesian()) {
       const Pose T = make_pose(pc.position(sigma - pc.sigma0), orientation_at_sigma(sigma, sp.piece));
-      const double err = kin_.solve_near(T, q, 8, kNodeFinalStepRad);
+      const double err = solve_near(T, q, 8, kNodeFinalStepRad);
       if (!(err < 1e-3))
         throw UnreachableError(prim(pc.primitive) + ": IK fails along the path at s = " + std::to_string(s) + " mm");
       out.position = T.translation();
@@ -553,7 +559,7 @@ PathSample Path::evaluate(double s, Vector6d& q) const {
     const Eigen::Vector3d p = h00 * sp.node_p[k] + h10 * h * sp.node_dp[k] + h01 * sp.node_p[k + 1] + h11 * h * sp.node_dp[k + 1];
     const double sigma = sp.sigma0 + u * (sp.sigma1 - sp.sigma0);
     const Pose T = make_pose(p, orientation_at_sigma(sigma, sp.piece));
-    const double err = kin_.solve_near(T, q, 8, kNodeFinalStepRad);
+    const double err = solve_near(T, q, 8, kNodeFinalStepRad);
     if (!(err < 1e-3))
       throw UnreachableError(prim(pc.primitive) + ": IK fails in the corner path at s = " + std::to_string(s) + " mm");
     out.position = T.translation();

@@ -332,7 +332,16 @@ TimeLaw::TimeLaw(const Path& path, const RobotModel& robot, const ControllerProf
       const double ds = cl.s1 - cl.s0, a1 = pc.ramp, a2 = nc1.ramp;
       const double vp2 = (a2 * cl.v0 * cl.v0 + a1 * cl.v1 * cl.v1 + 2.0 * a1 * a2 * ds) / (a1 + a2);
       const double d1 = (vp2 - cl.v0 * cl.v0) / (2.0 * a1);
-      if (!(d1 > 0 && d1 < ds)) continue;
+      // A peak at either end of the cell, to rounding, is still this peak: the whole cell is the
+      // ramp's end (or the braking's start).  Split or not must not hang on the last ulp: a cell
+      // left in between makes the ramp a complete one, planned for another speed change.
+      const double tie = 1e-6 * ds;
+      if (!(d1 > -tie && d1 < ds + tie)) continue;
+      if (d1 >= ds - tie || d1 <= tie) {
+        cells[k].cls = d1 > tie ? 1 : -1;
+        cells[k].ramp = d1 > tie ? a1 : a2;
+        continue;
+      }
       const double vp = std::sqrt(vp2);
       cells[k] = {cl.s0, cl.s0 + d1, cl.v0, vp, 1, a1};
       cells.insert(cells.begin() + static_cast<long>(k) + 1, Cell{cl.s0 + d1, cl.s1, vp, cl.v1, -1, a2});

@@ -9,11 +9,13 @@
 // dynamics) -> log samples.  The parameters live in the robot's controller profile (profile.hpp).
 #pragma once
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "curvetrack/controller/path.hpp"
+#include "curvetrack/inverse_kinematics.hpp"
 #include "curvetrack/poe_kinematics.hpp"
 #include "curvetrack/controller/profile.hpp"
 #include "curvetrack/kinematics.hpp"
@@ -31,6 +33,9 @@ struct EmulationOptions {
   std::optional<Vector6d> start_joints;
   /// Standstill: the output ends once the tracked joints are within this of the final reference (rad).
   double settle_position_tol_rad = 1e-6;
+  /// Track the path with the arm's analytic IK where it is exact (ortho-parallel arms with a spherical
+  /// wrist; several times cheaper than Newton); false: Newton everywhere.  The joints agree to ~1e-9 rad.
+  bool closed_form_ik = true;
 };
 
 struct EmulationResult {
@@ -73,6 +78,9 @@ class Controller {
   Pose flange_T_tcp_;
   ControllerProfile profile_;
   PoeKinematics kin_;
+  // The arm's analytic IK when it has the ortho-parallel structure (null otherwise): the path's IK
+  // tracking then costs a fraction of Newton's.  Shared: a Controller stays cheap to copy.
+  std::shared_ptr<const InverseKinematics> closed_form_;
 };
 
 /// The TCP a program runs with: its tool_frame when given, else the robot's named tool.

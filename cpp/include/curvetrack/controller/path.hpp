@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "curvetrack/inverse_kinematics.hpp"
 #include "curvetrack/poe_kinematics.hpp"
 #include "curvetrack/controller/profile.hpp"
 #include "curvetrack/controller/semantics.hpp"
@@ -94,9 +95,13 @@ class Path {
  public:
   /// Builds the executed geometry.  `start` are the joints at the start; the moves' targets were
   /// validated by the caller.  Warnings are appended to `warnings`.  Throws InvalidInputError /
-  /// UnreachableError naming the primitive.
+  /// UnreachableError naming the primitive.  `closed_form` (optional, for the same robot and TCP as
+  /// `kin`): the arm's analytic IK, which then tracks the path wherever it is exact (a fraction of a
+  /// Newton solve's cost, the same joints to ~1e-9 rad); Newton on `kin` everywhere else.  Both
+  /// objects must outlive the path.
   Path(const PoeKinematics& kin, const ControllerProfile& profile, const Vector6d& start,
-       const std::vector<PlannedMove>& moves, std::vector<EmulationWarning>& warnings);
+       const std::vector<PlannedMove>& moves, std::vector<EmulationWarning>& warnings,
+       const InverseKinematics* closed_form = nullptr);
 
   double length() const { return length_; }
   const std::vector<PathPiece>& pieces() const { return pieces_; }
@@ -118,6 +123,7 @@ class Path {
 
  private:
   const PoeKinematics& kin_;
+  const InverseKinematics* closed_form_;
   ControllerProfile profile_;
   std::vector<PlannedMove> moves_;
   std::vector<PathPiece> pieces_;
@@ -129,6 +135,9 @@ class Path {
   mutable int cursor_ = 0;
 
   Eigen::Quaterniond orientation_at_sigma(double sigma, int piece) const;
+  // IK warm-started at q (updated): the closed form where it applies, else Newton (PoeKinematics::
+  // solve_near's arguments and error estimate, mm + 1000 rad).
+  double solve_near(const Pose& target, Vector6d& q, int max_iterations, double final_step_rad = 1e-5) const;
   int piece_at_sigma(double sigma, int hint) const;
 };
 
