@@ -201,19 +201,21 @@ TimeLaw::TimeLaw(const Path& path, const RobotModel& robot, const ControllerProf
     dec[i] = std::min(v / ramp_duration(profile, v, true), profile.max_mean_acceleration_mm_s2 / profile.brake_time_factor);
   }
 
-  // Joint acceleration bounds on the path acceleration a at speed v (|q'' v^2 + q' a| <= alpha).
-  auto joint_acc_bounds = [&](int i, double v, double& lo, double& hi) {
-    lo = -kInf;
-    hi = kInf;
-    const Vector6d& alpha = alpha_n[i];
+  // Joint acceleration bounds on the path acceleration a at speed^2 v2 (|q'' v2 + q' a| <= alpha):
+  // a in -(q''/q') v2 -+ alpha / |q'|, with both ratios per node and joint computed once (the passes
+  // below ask at every node several times).  Joints with q' ~ 0 do not bound a.
+  std::vector<Vector6d> acc_centre(N), acc_half(N);
+  for (int i = 0; i < N; ++i)
     for (int j = 0; j < 6; ++j) {
-      const double c1 = d1[i][j], c2 = d2[i][j] * v * v;
-      if (std::abs(c1) < 1e-12) continue;
-      double a0 = (-alpha[j] - c2) / c1, a1 = (alpha[j] - c2) / c1;
-      if (a0 > a1) std::swap(a0, a1);
-      lo = std::max(lo, a0);
-      hi = std::min(hi, a1);
+      const double c1 = d1[i][j];
+      const bool bounds = std::abs(c1) >= 1e-12;
+      acc_centre[i][j] = bounds ? -d2[i][j] / c1 : 0.0;
+      acc_half[i][j] = bounds ? alpha_n[i][j] / std::abs(c1) : kInf;
     }
+  auto joint_acc_bounds = [&](int i, double speed2, double& lo, double& hi) {
+    const Vector6d c = acc_centre[i] * speed2;
+    lo = (c - acc_half[i]).maxCoeff();
+    hi = (c + acc_half[i]).minCoeff();
   };
 
   // 4. Forward / backward passes in v^2, then cells (constant acceleration, split where a ramp ends or
@@ -275,7 +277,7 @@ TimeLaw::TimeLaw(const Path& path, const RobotModel& robot, const ControllerProf
     v2[0] = 0.0;
     for (int i = 0; i + 1 < N; ++i) {
       double lo, hi;
-      joint_acc_bounds(i, std::sqrt(v2[i]), lo, hi);
+      joint_acc_bounds(i, v2[i], lo, hi);
       const double a = std::max(0.0, std::min(acc[i], hi));
       const double reach = v2[i] + 2.0 * a * (s_[i + 1] - s_[i]);
       if (reach > v2[i + 1]) {
@@ -286,7 +288,7 @@ TimeLaw::TimeLaw(const Path& path, const RobotModel& robot, const ControllerProf
     }
     for (int i = N - 1; i > 0; --i) {
       double lo, hi;
-      joint_acc_bounds(i, std::sqrt(v2[i]), lo, hi);
+      joint_acc_bounds(i, v2[i], lo, hi);
       const double a = std::max(0.0, std::min(dec[i - 1], -lo));
       const double reach = v2[i] + 2.0 * a * (s_[i] - s_[i - 1]);
       if (reach > v2[i - 1]) {
