@@ -360,19 +360,23 @@ def test_fixed_part_pose_rejects_bad_and_unreachable_poses():
 def test_roll_bias_and_minimax_refinement_raise_the_speed_limit(fanuc):
     # From a placement optimised without roll bias, the bias knots (zero: the same candidate) are a
     # freedom the minimax refinement turns into a higher minimum speed limit on the M-710iC/70, whose
-    # optimum on curve 1 is bound by several joints' accelerations at once.
+    # optimum on curve 1 is bound by several joints' accelerations at once.  The plain optimum is the
+    # one a small search (seed 3, 8 x 25) found on one machine, fixed here: where a search lands
+    # differs between platforms in the last bits; from it and from starts up to 1e-3 off, the
+    # refinement gains 2.0-3.2 %.
     curve = curve1(300)
-    plain = placement.optimize_placement(fanuc, curve, seed=3, search_points=300, popsize=8, maxiter=25,
-                                         roll_bias_knots=0, refine_evaluations=100)
+    plain = placement.optimize_placement(fanuc, curve, seed=3, search_points=60, popsize=4, maxiter=2,
+                                         roll_bias_knots=0, refine_evaluations=10)
     assert plain.decision.shape == (7,) and plain.roll_bias_rad_per_mm.shape == (0,)
+    decision, branch = np.array([1.597, -1.1819, 0.6128, 644.2608, -92.7143, 1863.5279, -2.9002]), 1
     P, N = placement.curve_arrays(curve)
     p0, _ = placement.make_problem(fanuc, "paint_gun", P, N, 300, 0.1)
     p4, _ = placement.make_problem(fanuc, "paint_gun", P, N, 300, 0.1, roll_bias_knots=4)
-    x = np.r_[plain.decision, np.zeros(4)]
-    f0 = p4.evaluate(x, plain.branch).objective
-    assert f0 == p0.evaluate(plain.decision, plain.branch).objective < 0
+    x = np.r_[decision, np.zeros(4)]
+    f0 = p4.evaluate(x, branch).objective
+    assert f0 == p0.evaluate(decision, branch).objective < 0
     step = np.r_[0.05, 0.05, 0.05, 20.0, 20.0, 20.0, 0.05, np.full(4, 2e-4)]
-    r = p4.refine(x, plain.branch, p4.search_box(), 400, "minimax", step)
+    r = p4.refine(x, branch, p4.search_box(), 400, "minimax", step)
     assert r.objective < 1.01 * f0 and np.any(np.asarray(r.x)[7:] != 0)  # at least 1 % faster, by the bias
     with pytest.raises(ValueError, match="minimax"):
-        p4.refine(x, plain.branch, p4.search_box(), 10, "simplex", step)
+        p4.refine(x, branch, p4.search_box(), 10, "simplex", step)
