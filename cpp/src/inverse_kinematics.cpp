@@ -381,17 +381,20 @@ bool polish(const Core& c, const Pose& target, Vector6d& q) {
   return pe <= kAcceptPositionMm && re <= kAcceptRotationRad;
 }
 
-// |a - b| modulo one turn, in [0, pi] (a in (-pi, pi], b any finite angle).
-inline double turn_distance(double a, double b) {
-  double d = a - b;
+// An angle difference brought into [-pi, pi] (by a turn or two for joint angles; std::remainder,
+// slower, only for differences of many turns, so that no input loops for long).
+inline double turn_difference(double d) {
+  if (std::abs(d) > 3.0 * kPi) d = std::remainder(d, kTwoPi);
   while (d > kPi) d -= kTwoPi;
   while (d < -kPi) d += kTwoPi;
-  return std::abs(d);
+  return d;
 }
+// |a - b| modulo one turn, in [0, pi].
+inline double turn_distance(double a, double b) { return std::abs(turn_difference(a - b)); }
 
 // Analytic solutions of every branch (angles in (-pi, pi]), before limits and turn variants.  With
-// `near`, only the arm solutions (q1..q3) within `near_rad` of it, turns aside, are kept: their
-// wrists are not computed (path tracking needs the one branch it is on).
+// `near`, the arm solutions (q1..q3) farther than `near_rad` from it, turns aside, are dropped before
+// their wrists are computed (path tracking needs the branch it is on).
 void solve_base(const Core& c, const Pose& target, BaseSet& set, const Vector6d* near = nullptr,
                 double near_rad = 0.0) {
   set.n = 0;
@@ -702,12 +705,7 @@ bool InverseKinematics::track_near(const Pose& base_T_tcp, Vector6d& q, double m
   }
   // A clamped or singular solution is a convention, not the continuation of the path: Newton decides.
   if (!best || best->check || best->degenerate) return false;
-  for (int j = 0; j < 6; ++j) {
-    double d = best->q[j] - q[j];
-    while (d > kPi) d -= kTwoPi;
-    while (d < -kPi) d += kTwoPi;
-    q[j] += d;
-  }
+  for (int j = 0; j < 6; ++j) q[j] += turn_difference(best->q[j] - q[j]);
   return true;
 }
 

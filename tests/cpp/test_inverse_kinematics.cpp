@@ -498,6 +498,14 @@ TEST(InverseKinematics, TrackNearReturnsTheSeedsConfigurationOrNothing) {
     bad.translation().x() = NAN;
     EXPECT_FALSE(ik.track_near(bad, seed));
     EXPECT_EQ(seed, qs);
+    // Joints many turns out (finite): an answer in those turns, at once.
+    Vector6d q;
+    q << 0.3, 0.2, 0.1, 0.4, 0.9, -0.6;
+    Vector6d wound = q;
+    wound[3] += 2 * M_PI * 1e6;
+    Vector6d result = wound;
+    ASSERT_TRUE(ik.track_near(kin.fk(q), result)) << name;
+    EXPECT_LT((result - wound).cwiseAbs().maxCoeff(), 1e-6) << name;
   }
   // A chain that only approximates the structure: the closed form is not exact, Newton must decide.
   const RobotModel abb = RobotModel::load("abb_irb6640_180_255");
