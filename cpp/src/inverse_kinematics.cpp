@@ -381,14 +381,8 @@ bool polish(const Core& c, const Pose& target, Vector6d& q) {
   return pe <= kAcceptPositionMm && re <= kAcceptRotationRad;
 }
 
-// An angle difference brought into [-pi, pi] (by a turn or two for joint angles; std::remainder,
-// slower, only for differences of many turns, so that no input loops for long).
-inline double turn_difference(double d) {
-  if (std::abs(d) > 3.0 * kPi) d = std::remainder(d, kTwoPi);
-  while (d > kPi) d -= kTwoPi;
-  while (d < -kPi) d += kTwoPi;
-  return d;
-}
+// An angle difference brought into [-pi, pi]; wrap_any's remainder only for the joints beyond +-pi.
+inline double turn_difference(double d) { return std::abs(d) <= kPi ? d : wrap_any(d); }
 // |a - b| modulo one turn, in [0, pi].
 inline double turn_distance(double a, double b) { return std::abs(turn_difference(a - b)); }
 

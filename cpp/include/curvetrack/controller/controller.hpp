@@ -34,7 +34,8 @@ struct EmulationOptions {
   /// Standstill: the output ends once the tracked joints are within this of the final reference (rad).
   double settle_position_tol_rad = 1e-6;
   /// Track the path with the arm's analytic IK where it is exact (ortho-parallel arms with a spherical
-  /// wrist; several times cheaper than Newton); false: Newton everywhere.  The joints agree to ~1e-9 rad.
+  /// wrist; a solve costs about 40 % of Newton's); false: Newton everywhere.  The joints agree to
+  /// ~1e-7 rad (where Newton stops).
   bool closed_form_ik = true;
 };
 

@@ -96,9 +96,9 @@ class Path {
   /// Builds the executed geometry.  `start` are the joints at the start; the moves' targets were
   /// validated by the caller.  Warnings are appended to `warnings`.  Throws InvalidInputError /
   /// UnreachableError naming the primitive.  `closed_form` (optional, for the same robot and TCP as
-  /// `kin`): the arm's analytic IK, which then tracks the path wherever it is exact (a fraction of a
-  /// Newton solve's cost, the same joints to ~1e-9 rad); Newton on `kin` everywhere else.  Both
-  /// objects must outlive the path.
+  /// `kin`): the arm's analytic IK, which then tracks the path wherever it is exact (about 40 % of a
+  /// Newton solve's cost; the joints Newton converges to, within its ~1e-7 rad); Newton on `kin`
+  /// elsewhere.  Both objects must outlive the path.
   Path(const PoeKinematics& kin, const ControllerProfile& profile, const Vector6d& start,
        const std::vector<PlannedMove>& moves, std::vector<EmulationWarning>& warnings,
        const InverseKinematics* closed_form = nullptr);
