@@ -179,7 +179,7 @@ def test_runout_search_leaves_the_program_room_to_stay_at_speed(fanuc):
     # FANUC on curve 1.  A part pose that leaves the curve's end at the edge of the workspace (a pose a
     # search without run-outs found, moved 130 mm on along the curve's end tangent): the curve itself is
     # tracked, but its program cannot run on past the end and the speed on the curve stops being uniform.
-    # The search with run-outs sees them: at that pose it finds nothing, 50 mm short of it the run-outs
+    # The search with run-outs sees them: at that pose it finds nothing, 80 mm short of it the run-outs
     # pull its objective down, and its own result runs at a uniform speed.  (Fixed poses, so that the
     # contrast does not hang on where one differential-evolution run lands on a given platform.)
     from curvetrack import _core, adjustment, pipeline
@@ -362,8 +362,8 @@ def test_roll_bias_and_minimax_refinement_raise_the_speed_limit(fanuc):
     # freedom the minimax refinement turns into a higher minimum speed limit on the M-710iC/70, whose
     # optimum on curve 1 is bound by several joints' accelerations at once.  The plain optimum is the
     # one a small search (seed 3, 8 x 25) found on one machine, fixed here: where a search lands
-    # differs between platforms in the last bits; from it and from starts up to 1e-3 off, the
-    # refinement gains 2.0-3.2 %.
+    # differs between platforms in the last bits; the refinement gains 2.4 % from it, 2.0-3.2 % from
+    # starts up to 1e-3 off.
     curve = curve1(300)
     plain = placement.optimize_placement(fanuc, curve, seed=3, search_points=60, popsize=4, maxiter=2,
                                          roll_bias_knots=0, refine_evaluations=10)
