@@ -5,6 +5,8 @@
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --servo-split-only [--split-evals 600] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --servo-matrix-only [--ridge 0.01] [--window 0.15] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --arc-only [--arc-grid 0,4e-5,...] [--write]
+    python tools/calibrate_abb_profile.py --data ../shared/rsdata --corner-turn-only [--turn-grid 260,300,340] [--turn-exponents 0.2,0.3,0.4] [--write]
+    python tools/calibrate_abb_profile.py --data ../shared/rsdata --swing-only [--swing-grid 0,1800,2090,2400] [--write]
 
 Only the recordings in --data are used (the shared RobotStudio logs, ../shared/rsdata).  Steps:
  1. log clock: median plateau TCP speed / programmed speed over the v50..v1000 runs -> log_clock_factor;
@@ -36,6 +38,13 @@ Only the recordings in --data are used (the shared RobotStudio logs, ../shared/r
  7. (--arc-only, on the profile as it is) the arc term servo.arc_compliance_s2 (circle interiors bow
     toward the centre by K v^2 / R): a scan of --arc-grid on the servo terms of the objective (as in
     step 5), all runs at v300..vmax; the best grid value is kept.
+ 8. (--corner-turn-only, on the profile as it is) the corner turn budget (blend.corner_turn_speed_mm_s,
+    blend.corner_turn_exponent: 2 v sin(theta/2) <= A (L / 10 mm)^gamma in a corner path of length L):
+    a scan of --turn-grid x --turn-exponents on the whole objective (as in steps 3-4: the budget moves
+    the cycle times), all runs at v300..vmax.
+ 9. (--swing-only, on the profile as it is) J1's inertia-rate radius servo.swing_inertia_radius_mm
+    (J1's curvature-part acceleration gets 2 r r' q1' / R^2, r the wrist centre's distance from J1's
+    axis): a scan of --swing-grid on the servo terms of the objective, all runs at v300..vmax.
 The net delay (0.022 s) does not change any metric measured from the motion start and is not fitted.
 Prints the fitted values (and with --write updates the yaml in place).  Needs the staged curvetrack
 package on PYTHONPATH and bench/fidelity.py (imported from the repository).
@@ -296,20 +305,40 @@ def servo_split_fit(ctxs, evals: int, start: np.ndarray | None = None) -> dict:
                 tangential_compliance_s2=[float(v) for v in t0 * np.exp(res.x[6:])])
 
 
-def arc_scan(ctxs, grid) -> dict:
+def profile_scan(ctxs, settings: list[dict], cycle_time: bool) -> dict:
+    """Emulates all runs at v300..vmax with each of `settings` (profile attribute -> value) and returns
+    the best one by the objective (with or without its cycle-time terms)."""
     runs = [(ctx, row) for ctx in ctxs for row in F.read_index(ctx.dir) if row["speed"] in ("v300", "v500", "v1000", "v1500", "vmax")]
     best = None
-    for K in grid:
+    for setting in settings:
         for ctx in ctxs:
-            ctx.profile.servo_arc_compliance_s2 = K
+            for attr, value in setting.items():
+                setattr(ctx.profile, attr, value)
             ctx.controller = core.Controller(ctx.robot, ctx.tool, ctx.profile)
         groups = run_groups(ctxs, runs)
-        f = score(groups, cycle_time=False)
+        f = score(groups, cycle_time=cycle_time)
         meds = "  ".join(f"{sp} {np.median([r['mm_mean'] for r in rr]):.4f}" for sp, rr in sorted(groups.items(), key=lambda g: F.speed_key(g[0])))
-        print(f"arc_compliance_s2 {K:.3g}: objective {f:.3f}  (median mean mismatch {meds})")
+        label = ", ".join(f"{a} {v:.4g}" for a, v in setting.items())
+        print(f"{label}: objective {f:.3f}  (median mean mismatch {meds})", flush=True)
         if best is None or f < best[0]:
-            best = (f, K)
-    return dict(arc_compliance_s2=float(best[1]))
+            best = (f, setting)
+    return dict(best[1])
+
+
+def arc_scan(ctxs, grid) -> dict:
+    best = profile_scan(ctxs, [{"servo_arc_compliance_s2": K} for K in grid], cycle_time=False)
+    return dict(arc_compliance_s2=float(best["servo_arc_compliance_s2"]))
+
+
+def corner_turn_scan(ctxs, budgets, exponents) -> dict:
+    settings = [{"corner_turn_speed_mm_s": A, "corner_turn_exponent": g} for A in budgets for g in exponents]
+    best = profile_scan(ctxs, settings, cycle_time=True)
+    return dict(corner_turn_speed_mm_s=float(best["corner_turn_speed_mm_s"]), corner_turn_exponent=float(best["corner_turn_exponent"]))
+
+
+def swing_scan(ctxs, grid) -> dict:
+    best = profile_scan(ctxs, [{"servo_swing_inertia_radius_mm": R} for R in grid], cycle_time=False)
+    return dict(swing_inertia_radius_mm=float(best["servo_swing_inertia_radius_mm"]))
 
 
 def write_yaml(values: dict) -> None:
@@ -353,6 +382,11 @@ def main() -> int:
     ap.add_argument("--start-compliance", default="", help="6 comma-separated C_j (s^2) to start both parts from")
     ap.add_argument("--arc-only", action="store_true", help="only step 7, on the profile as it is")
     ap.add_argument("--arc-grid", default="0,4e-5,8e-5,1e-4,1.2e-4,1.6e-4", help="step 7: arc compliances to scan (s^2)")
+    ap.add_argument("--corner-turn-only", action="store_true", help="only step 8, on the profile as it is")
+    ap.add_argument("--turn-grid", default="260,300,340", help="step 8: turn budgets A to scan (mm/s)")
+    ap.add_argument("--turn-exponents", default="0.2,0.3,0.4", help="step 8: exponents gamma to scan")
+    ap.add_argument("--swing-only", action="store_true", help="only step 9, on the profile as it is")
+    ap.add_argument("--swing-grid", default="0,1800,2090,2400", help="step 9: J1 inertia-rate radii to scan (mm; 0 = off)")
     ap.add_argument("--exclude", default="", help="comma-separated case names left out of the fit (to check it on them)")
     args = ap.parse_args()
     left_out = {c for c in args.exclude.split(",") if c}
@@ -360,6 +394,10 @@ def main() -> int:
     ctxs = [F.CaseContext(c) for c in cases]
     if args.arc_only:
         values = arc_scan(ctxs, [float(v) for v in args.arc_grid.split(",")])
+    elif args.corner_turn_only:
+        values = corner_turn_scan(ctxs, [float(v) for v in args.turn_grid.split(",")], [float(v) for v in args.turn_exponents.split(",")])
+    elif args.swing_only:
+        values = swing_scan(ctxs, [float(v) for v in args.swing_grid.split(",")])
     elif args.servo_matrix_only:
         C = coupled_regression(ctxs, ridge=args.ridge)
         values = dict(compliance_matrix_s2=[[float(c) for c in row] for row in C], coupling_window_s=args.window)

@@ -98,6 +98,20 @@ void PoeKinematics::chain_product(const Vector6d& q, Eigen::Vector3d& p, Eigen::
   p = Ra * home_p_ + ta;
 }
 
+Eigen::Vector3d PoeKinematics::link_point(const Vector6d& q, int joints, const Eigen::Vector3d& p0) const {
+  // exp(xi_1 q_1) ... exp(xi_n q_n) applied to p0, innermost first; each a rotation of the offset from
+  // the axis point, in Rodrigues' vector form (cheaper than building the matrix for one vector).
+  Eigen::Vector3d p = p0;
+  for (int j = joints - 1; j >= 0; --j) {
+    if (q[j] == 0.0) continue;
+    const Eigen::Vector3d& w = axis_[j];
+    const Eigen::Vector3d v = p - point_[j];
+    const double c = std::cos(q[j]), s = std::sin(q[j]);
+    p = point_[j] + c * v + s * w.cross(v) + ((1.0 - c) * w.dot(v)) * w;
+  }
+  return p;
+}
+
 Pose PoeKinematics::fk(const Vector6d& q) const {
   Eigen::Vector3d p;
   Eigen::Matrix3d R;

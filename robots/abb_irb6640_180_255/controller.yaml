@@ -33,6 +33,9 @@ blend:
   zone_segment_fraction: 0.5           # RAPID: zone at most half of the adjacent segment
   corner_min_time_s: 0.0026            # measured: z1 corners (2.04 mm of corner path) between collinear
                                        # MoveL cap the speed at 670-860 mm/s (v1000..vmax): 2.04 / 0.0026 = 785
+  corner_turn_speed_mm_s: 300.0        # measured: 30 deg corners dip to ~750 / 910 / 1190 / 1490 / 1800 mm/s at
+  corner_turn_exponent: 0.3            # z10 / z20 / z50 / z100 / z200 at v1000..vmax alike (v ~ zone^0.3):
+                                       # 2 v sin(theta/2) <= 300 (L / 10 mm)^0.3 (scan 260..340, 0.2..0.4)
   circle_path_frame: false             # RobotStudio runs: ObjectFrame (PathFrame on the real robot)
 servo:
   # Deflection model: logged joints = reference + C_j x (joint acceleration of the reference through a
@@ -53,6 +56,13 @@ servo:
   # recorded arcs bow 1.6-1.9x more than the joint-space model; corners and lines do not): a scan of
   # 0 / 8e-5 / 1e-4 / 1.2e-4 s^2 on the median path mismatch of all runs (step 7).
   arc_compliance_s2: 1.0e-4
+  # J1's inertia grows with the square of the wrist centre's distance r from its axis: its torque
+  # d/dt(I1 q1') has the part I1' q1', added to J1's curvature-part acceleration as 2 r r' q1' / R^2.
+  # R = 1618 mm (median r over the runs) / sqrt(0.6), 0.6 from a scan of the term's weight applied to
+  # the emulated joints (0.5 / 0.6 / 0.75 / 1.0) and confirmed in the emulator (R 1800 / 2090 / 2400 mm);
+  # the second legs of the 30-degree corner cases bow sideways half as much as J1's acceleration alone
+  # predicts.
+  swing_inertia_radius_mm: 2090.0
 fitted: >-
   tools/calibrate_abb_profile.py on ../shared/rsdata (9 cases, 239 RobotStudio runs), 2026-12-13:
   log clock from plateau speeds; servo compliances by least squares of the recorded path deviation on
@@ -61,5 +71,6 @@ fitted: >-
   median path mismatch, cycle-time error and (v300, v500) max-error prediction (runs fine, z1..z500 at
   v300..vmax, 199 runs); the compliance split in curvature and path-acceleration parts by Nelder-Mead
   on its servo terms (--servo-split-only, same runs); the arc term by a scan on the median path
-  mismatch (--arc-only, 2026-12-21).  Geometry constants (start_factor, linear_weight,
-  corner_min_time_s, acceleration caps) measured on the logs (rsdata README and docs/emulator_model.md).
+  mismatch (--arc-only, 2026-12-21); J1's inertia-rate radius by a scan on the same medians
+  (2026-12-22).  Geometry constants (start_factor, linear_weight,
+  corner_min_time_s, the corner turn budget, acceleration caps) measured on the logs (rsdata README and docs/emulator_model.md).

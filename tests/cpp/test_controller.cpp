@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <sstream>
 
@@ -432,6 +433,7 @@ ControllerProfile deflection_profile(const RobotModel& r, double w_rad_s) {
   prof.servo_tangential_compliance_s2.reset();  // one compliance for the whole acceleration
   prof.servo_compliance_matrix_s2.reset();       // per joint
   prof.servo_coupling_window_s = 0.0;
+  prof.servo_swing_inertia_radius_mm = 0.0;    // no J1 inertia-rate term
   prof.servo_natural_frequency_rad_s.setConstant(w_rad_s);
   prof.servo_damping.setConstant(0.9);
   prof.servo_delay_s.setZero();
@@ -629,6 +631,51 @@ TEST(Controller, SmallZonesCapTheCornerSpeedByTheCornerTime) {
   EXPECT_THROW(prof.check(), InvalidInputError);
 }
 
+TEST(Controller, CornerTurnBudgetSetsTheDipByTurnAngleAndCornerLength) {
+  // Two MoveL legs turning by theta at v1500: the slowest speed in the corner is the turn budget
+  // 300 mm/s (L / 10 mm)^0.3 / (2 sin(theta / 2)) for a corner path of length L ~ 2 x 1.02 x zone,
+  // wherever the joint limits allow more (their scale is raised here so that only the budget binds).
+  const RobotModel r = abb();
+  ControllerProfile prof = ControllerProfile::for_robot(r);
+  prof.log_clock_factor = 1.0;
+  prof.corner_min_time_s = 0.0;
+  prof.corner_turn_speed_mm_s = 300.0;
+  prof.corner_turn_exponent = 0.3;
+  prof.joint_acceleration_scale = 50.0;
+  prof.max_normal_acceleration_mm_s2 = 1e9;
+  auto slowest_corner_speed = [&](const ControllerProfile& pr, double theta_deg, const char* zone) {
+    const double th = theta_deg * M_PI / 180.0;
+    const Eigen::Vector3d leg2 = 400.0 * Eigen::Vector3d(std::sin(th), std::cos(th), 0.0);
+    const Program p = line_program(r, home(), {{0, 400, 0}, leg2}, abb_speed("v1500"), abb_zone(zone));
+    const EmulationResult res = Controller(r, r.tool("paint_gun").flange_T_tcp, pr).run(p, kinematic());
+    const Eigen::Vector3d w = res.tcp_position.row(0).transpose() + Eigen::Vector3d(0, 400, 0);
+    double v = 1e9;
+    for (Eigen::Index k = 0; k < res.tcp_position.rows(); ++k)
+      if ((res.tcp_position.row(k).transpose() - w).norm() < 60.0) v = std::min(v, res.tcp_speed_mm_s[k]);
+    return v;
+  };
+  auto budget = [](double theta_deg, double zone_mm) {
+    return 300.0 * std::pow(2.04 * zone_mm / 10.0, 0.3) / (2.0 * std::sin(0.5 * theta_deg * M_PI / 180.0));
+  };
+  // The corner path is shorter than 2.04 zone, the more so the sharper the turn (it cuts the corner):
+  // within 2 % at 30 degrees, 4 % at 60.
+  EXPECT_NEAR(slowest_corner_speed(prof, 30.0, "z20"), budget(30.0, 20.0), 0.02 * budget(30.0, 20.0));
+  EXPECT_NEAR(slowest_corner_speed(prof, 30.0, "z50"), budget(30.0, 50.0), 0.02 * budget(30.0, 50.0));
+  EXPECT_NEAR(slowest_corner_speed(prof, 60.0, "z50"), budget(60.0, 50.0), 0.04 * budget(60.0, 50.0));
+  // v ~ L^0.3, not the curvature limit's L^0.5: z50 against z20 at the same turn.
+  EXPECT_NEAR(slowest_corner_speed(prof, 30.0, "z50") / slowest_corner_speed(prof, 30.0, "z20"), std::pow(2.5, 0.3), 0.03);
+  // A gentle turn is not slowed; without the budget the 30-degree z50 corner is not either.
+  EXPECT_GT(slowest_corner_speed(prof, 2.0, "z20"), 1450.0);
+  ControllerProfile off = prof;
+  off.corner_turn_speed_mm_s = 0.0;
+  EXPECT_GT(slowest_corner_speed(off, 30.0, "z50"), 1450.0);
+  prof.corner_turn_speed_mm_s = -1.0;
+  EXPECT_THROW(prof.check(), InvalidInputError);
+  prof.corner_turn_speed_mm_s = 300.0;
+  prof.corner_turn_exponent = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(prof.check(), InvalidInputError);
+}
+
 TEST(Controller, TangentialComplianceDeflectsOnlyWhereThePathSpeedChanges) {
   const RobotModel r = abb();
   ControllerProfile prof = deflection_profile(r, 0.0);  // unfiltered: the deflection is C a sample by sample
@@ -677,6 +724,61 @@ TEST(Controller, TangentialComplianceDeflectsOnlyWhereThePathSpeedChanges) {
   sv.tangential_compliance_s2 = Vector6d::Zero();
   long offset = 0;
   EXPECT_THROW(track_reference(std::vector<Vector6d>(5, home()), {}, 0.004, sv, 1e-6, offset), InvalidInputError);
+}
+
+TEST(Controller, SwingInertiaRateAddsTheCoriolisPartOfJ1sTorque) {
+  // J1's torque d/dt(I1 q1') with I1 ~ r^2 + const (r: the wrist centre's distance from J1's axis) has
+  // the part I1' q1': J1 deflects by a further C1 (r^2)' q1' / R^2.  r from the IRB 6640's geometry
+  // (rsdata README): r = 320 + 1075 sin q2 + 200 sin(q2 + q3) + 1142.5 cos(q2 + q3) mm.
+  const RobotModel r = abb();
+  ControllerProfile prof = deflection_profile(r, 0.0);  // unfiltered: the deflection is C a sample by sample
+  const double R = 2000.0;
+  ControllerProfile swing = prof;
+  swing.servo_swing_inertia_radius_mm = R;
+  auto run = [&](const ControllerProfile& pr, const Program& p) {
+    return Controller(r, r.tool("paint_gun").flange_T_tcp, pr).run(p, EmulationOptions{});
+  };
+  // Outward and sideways: J1 turns while the reach changes.
+  const Program p = line_program(r, home(), {{300, 300, 0}}, abb_speed("v1000"), abb_zone("fine"));
+  const EmulationResult a = run(prof, p), b = run(swing, p);
+  ASSERT_EQ(a.q.rows(), b.q.rows());
+  const double dt = prof.sample_period_s * prof.log_clock_factor;
+  auto r2 = [](const Eigen::RowVectorXd& q) {
+    const double x = 320 + 1075 * std::sin(q[1]) + 200 * std::sin(q[1] + q[2]) + 1142.5 * std::cos(q[1] + q[2]);
+    return x * x;
+  };
+  double worst = 0.0, largest = 0.0, others = 0.0;
+  for (Eigen::Index k = 1; k + 1 < a.q.rows(); ++k) {
+    const double q1_dot = (b.q_reference(k + 1, 0) - b.q_reference(k - 1, 0)) / (2.0 * dt);
+    const double r2_dot = (r2(b.q_reference.row(k + 1)) - r2(b.q_reference.row(k - 1))) / (2.0 * dt);
+    const double expected = prof.servo_compliance_s2[0] * r2_dot * q1_dot / (R * R);
+    worst = std::max(worst, std::abs((b.q(k, 0) - a.q(k, 0)) - expected));
+    largest = std::max(largest, std::abs(expected));
+    for (int j = 1; j < 6; ++j) others = std::max(others, std::abs(b.q(k, j) - a.q(k, j)));
+  }
+  EXPECT_GT(largest, 1e-6);  // about 0.01 mrad at 1 m/s here
+  EXPECT_LT(worst, 1e-3 * largest);
+  EXPECT_EQ(others, 0.0);
+  // J1 alone (a joint move at constant reach): no inertia rate, the same output bit for bit.
+  Program j1 = line_program(r, home(), {{0, 300, 0}}, abb_speed("v1000"), abb_zone("fine"));
+  Vector6d q_end = home();
+  q_end[0] += 0.4;
+  j1.primitives = {Primitive::move_j(q_end, abb_speed("v1000"), abb_zone("fine"))};
+  const EmulationResult c = run(prof, j1), d = run(swing, j1);
+  ASSERT_EQ(c.q.rows(), d.q.rows());
+  EXPECT_LT((c.q - d.q).cwiseAbs().maxCoeff(), 1e-15);
+  // Bad values and inputs are named.
+  swing.servo_swing_inertia_radius_mm = -1.0;
+  try {
+    swing.check();
+    FAIL() << "a negative radius passed the check";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("swing_inertia_radius_mm"), std::string::npos);
+  }
+  ServoResponse sv = ServoResponse::of(prof);
+  sv.swing_inertia_radius_mm = R;
+  long offset = 0;
+  EXPECT_THROW(track_reference(std::vector<Vector6d>(5, home()), {}, 0.004, sv, 1e-6, offset, {1.0, 2.0}), InvalidInputError);
 }
 
 TEST(Controller, CoupledComplianceDeflectsEachJointWithTheOthersAccelerations) {

@@ -164,6 +164,29 @@ TEST(PoeKinematics, MatchesKdlAndNewtonRecoversTheJoints) {
   EXPECT_THROW(PoeKinematics(r, bad), InvalidInputError);
 }
 
+TEST(PoeKinematics, LinkPointsMoveWithTheJointsBeforeThem) {
+  std::mt19937 rng(5);
+  for (const char* name : {"abb_irb6640_180_255", "fanuc_m710ic_70"}) {
+    const RobotModel r = RobotModel::load(name, kSearch);
+    const PoeKinematics poe(r, r.tool("paint_gun").flange_T_tcp);
+    const Eigen::Vector3d tcp0 = poe.fk(Vector6d::Zero()).translation();
+    const Eigen::Vector3d elbow0 = r.zero_geometry().point[3];  // on J4's axis: moved by J1..J3 only
+    for (int t = 0; t < 50; ++t) {
+      const Vector6d q = random_q(r, rng);
+      // The TCP is a point on the last link; no joints leave a point where it is.
+      EXPECT_LT((poe.link_point(q, 6, tcp0) - poe.fk(q).translation()).norm(), 1e-9) << name;
+      EXPECT_EQ(poe.link_point(q, 0, tcp0), tcp0);
+      // A point on link 3 ignores the wrist joints.
+      Vector6d q_wrist = q;
+      q_wrist.tail<3>() += Vector6d::Constant(0.7).tail<3>();
+      EXPECT_LT((poe.link_point(q, 3, elbow0) - poe.link_point(q_wrist, 3, elbow0)).norm(), 1e-12) << name;
+      // ... and follows the elbow: its distance from J3's current axis point stays what it was at zero.
+      const Eigen::Vector3d j3 = poe.link_point(q, 2, r.zero_geometry().point[2]);
+      EXPECT_NEAR((poe.link_point(q, 3, elbow0) - j3).norm(), (elbow0 - r.zero_geometry().point[2]).norm(), 1e-9) << name;
+    }
+  }
+}
+
 TEST(PoeKinematics, TiltedAxesMatchKdl) {
   // The shipped arms have every joint axis along a base axis at q = 0.  Tilting the base joint's frame
   // makes all six axes general, and a 1e-15 rad tilt of joint 3 leaves ~1e-15 residues off the axis:

@@ -268,3 +268,58 @@ def test_arc_compliance_is_a_profile_parameter_that_moves_only_circles(abb, tmp_
     bad.write_text(text.replace("arc_compliance_s2: 1.0e-4", "arc_compliance_s2: strong"))
     with pytest.raises(Exception, match="arc_compliance_s2"):
         core.ControllerProfile.load(str(bad))
+
+
+def _fidelity_module():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("curvetrack_bench_fidelity", REPO / "bench" / "fidelity.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_corner_turn_budget_reproduces_the_recorded_30_degree_corners(shared):
+    # The recorded 30-degree corners dip by zone alone (v ~ zone^0.3, the same at v1500 and vmax); without
+    # the turn budget the joint-acceleration limit lets the emulator through them too fast: its cycle
+    # time is short by 3-7 % and its path misses the recorded one by 15-35 % more.
+    fid = _fidelity_module()
+    case = shared / "rsdata" / "movel_30_car"
+    shipped = fid.CaseContext(case)
+    assert shipped.profile.corner_turn_speed_mm_s > 0
+    prof = fid.CaseContext(case).profile
+    prof.corner_turn_speed_mm_s = 0.0
+    without = fid.CaseContext(case, prof)
+    rows = {r["file"]: r for r in fid.read_index(case)}
+    for run in ("v1500_z20.csv", "v1500_z50.csv", "vmax_z20.csv", "vmax_z50.csv"):
+        a = fid.evaluate_run(shipped, rows[run])
+        b = fid.evaluate_run(without, rows[run])
+        assert a["mm_mean"] < 0.92 * b["mm_mean"], (run, a["mm_mean"], b["mm_mean"])
+        assert a["cyc"] < b["cyc"] - 0.005, (run, a["cyc"], b["cyc"])
+        assert a["T_emu"] > b["T_emu"]  # the budget only slows corners down
+
+
+def test_j1_inertia_rate_brings_the_reaching_legs_onto_the_recordings(shared):
+    # On the second leg of the 30-degree corner cases the arm reaches out while J1 turns: J1's torque
+    # has the inertia-rate part I1' q1', and without it the emulated leg bows sideways twice as much as
+    # the recorded one.  With it the mean path mismatch of these runs drops by 13-24 %; a leg along
+    # which the reach hardly changes (movel_smooth) does not move.
+    fid = _fidelity_module()
+    for case, runs in (("movel_30_car", ("v500_z10.csv", "v1000_z10.csv", "v1000_z500.csv")),
+                       ("movelcl_30_car", ("v500_z10.csv", "v1000_z10.csv"))):
+        shipped = fid.CaseContext(shared / "rsdata" / case)
+        assert shipped.profile.servo_swing_inertia_radius_mm > 0
+        prof = fid.CaseContext(shared / "rsdata" / case).profile
+        prof.servo_swing_inertia_radius_mm = 0.0
+        without = fid.CaseContext(shared / "rsdata" / case, prof)
+        rows = {r["file"]: r for r in fid.read_index(shared / "rsdata" / case)}
+        for run in runs:
+            a, b = fid.evaluate_run(shipped, rows[run]), fid.evaluate_run(without, rows[run])
+            assert a["mm_mean"] < 0.9 * b["mm_mean"], (case, run, a["mm_mean"], b["mm_mean"])
+            assert a["T_emu"] == b["T_emu"]  # a servo term: the timing stays
+    smooth = fid.CaseContext(shared / "rsdata" / "movel_smooth")
+    prof = fid.CaseContext(shared / "rsdata" / "movel_smooth").profile
+    prof.servo_swing_inertia_radius_mm = 0.0
+    row = {r["file"]: r for r in fid.read_index(shared / "rsdata" / "movel_smooth")}["v1000_z10.csv"]
+    a, b = fid.evaluate_run(smooth, row), fid.evaluate_run(fid.CaseContext(shared / "rsdata" / "movel_smooth", prof), row)
+    assert abs(a["mm_mean"] - b["mm_mean"]) < 0.05 * b["mm_mean"]

@@ -36,6 +36,10 @@ class PoeKinematics {
   /// cannot explode.
   double solve_near(const Pose& target, Vector6d& q, int max_iterations = 8, double final_step_rad = 1e-5) const;
 
+  /// Where a point fixed to the link after joint `joints` (0..6) is at q (base frame, mm), given where
+  /// it is at q = 0: joints 1..`joints` move it.  No argument checks (hot path).
+  Eigen::Vector3d link_point(const Vector6d& q, int joints, const Eigen::Vector3d& p_at_zero) const;
+
   /// 6-vector pose error [p_target - p; rotation vector of R_target R^T] (mm, rad), base frame.
   static Vector6d pose_error(const Pose& target, const Pose& current);
 

@@ -476,6 +476,15 @@ Path::Path(const PoeKinematics& kin, const ControllerProfile& profile, const Vec
       sp.s1 = s;
       if (profile.corner_min_time_s > 0)
         corner_caps_.push_back({0.5 * (sp.s0 + sp.s1), (sp.s1 - sp.s0) / profile.corner_min_time_s});
+      if (profile.corner_turn_speed_mm_s > 0 && sp.kind == PathSpan::Kind::CartesianBlend) {
+        const Eigen::Vector3d t0 = sp.node_dp.front().normalized(), t1 = sp.node_dp.back().normalized();
+        const double turn = (t1 - t0).norm();  // 2 sin(theta / 2)
+        if (turn > 1e-9) {
+          const double budget = profile.corner_turn_speed_mm_s *
+                                std::pow((sp.s1 - sp.s0) / 10.0, profile.corner_turn_exponent);
+          corner_caps_.push_back({0.5 * (sp.s0 + sp.s1), budget / turn});
+        }
+      }
       spans_.push_back(sp);
     }
   }

@@ -77,12 +77,15 @@ void ControllerProfile::check() const {
   positive(joint_acceleration_scale, "joint_acceleration_scale");
   positive(blend_start_factor, "blend_start_factor");
   nonneg(corner_min_time_s, "corner_min_time_s");
+  nonneg(corner_turn_speed_mm_s, "corner_turn_speed_mm_s");
+  nonneg(corner_turn_exponent, "corner_turn_exponent");
   if (!(zone_segment_fraction > 0 && zone_segment_fraction <= 0.5))
     throw InvalidInputError("controller profile: zone_segment_fraction must be in (0, 0.5]");
   nonneg(cnt_blend_time_s, "cnt_blend_time_s");
   if (!(servo_coupling_window_s >= 0 && servo_coupling_window_s <= 1.0))
     throw InvalidInputError("controller profile: servo.coupling_window_s must be in [0, 1] s");
   nonneg(cnt_speed_exponent, "cnt_speed_exponent");
+  nonneg(servo_swing_inertia_radius_mm, "servo.swing_inertia_radius_mm");
   if (!(servo_arc_compliance_s2 >= 0 && servo_arc_compliance_s2 <= 0.01))
     throw InvalidInputError("controller profile: servo.arc_compliance_s2 must be in [0, 0.01] s^2");
   for (int j = 0; j < 6; ++j) {
@@ -162,6 +165,8 @@ ControllerProfile ControllerProfile::load(const std::string& file) {
   p.blend_start_factor = number(bl, "start_factor", p.blend_start_factor, file, "blend");
   p.blend_linear_weight = number(bl, "linear_weight", p.blend_linear_weight, file, "blend");
   p.corner_min_time_s = number(bl, "corner_min_time_s", p.corner_min_time_s, file, "blend");
+  p.corner_turn_speed_mm_s = number(bl, "corner_turn_speed_mm_s", p.corner_turn_speed_mm_s, file, "blend");
+  p.corner_turn_exponent = number(bl, "corner_turn_exponent", p.corner_turn_exponent, file, "blend");
   p.zone_segment_fraction = number(bl, "zone_segment_fraction", p.zone_segment_fraction, file, "blend");
   if (bl["circle_path_frame"]) p.circle_path_frame = bl["circle_path_frame"].as<bool>();
   p.cnt_blend_time_s = number(bl, "cnt_blend_time_s", p.cnt_blend_time_s, file, "blend");
@@ -198,6 +203,7 @@ ControllerProfile ControllerProfile::load(const std::string& file) {
   }
   p.servo_coupling_window_s = number(sv, "coupling_window_s", p.servo_coupling_window_s, file, "servo");
   p.servo_arc_compliance_s2 = number(sv, "arc_compliance_s2", p.servo_arc_compliance_s2, file, "servo");
+  p.servo_swing_inertia_radius_mm = number(sv, "swing_inertia_radius_mm", p.servo_swing_inertia_radius_mm, file, "servo");
   p.servo_natural_frequency_rad_s = vector6(sv, "natural_frequency_rad_s", p.servo_natural_frequency_rad_s, file, "servo");
   p.servo_damping = vector6(sv, "damping", p.servo_damping, file, "servo");
   p.servo_delay_s = vector6(sv, "delay_s", p.servo_delay_s, file, "servo");

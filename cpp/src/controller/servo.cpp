@@ -14,6 +14,7 @@ ServoResponse ServoResponse::of(const ControllerProfile& p) {
   s.tangential_compliance_s2 = p.servo_tangential_compliance_s2;
   s.compliance_matrix_s2 = p.servo_compliance_matrix_s2;
   s.coupling_window_s = p.servo_coupling_window_s;
+  s.swing_inertia_radius_mm = p.servo_swing_inertia_radius_mm;
   s.natural_frequency_rad_s = p.servo_natural_frequency_rad_s;
   s.damping = p.servo_damping;
   s.delay_s = p.servo_delay_s;
@@ -82,7 +83,8 @@ struct SecondOrderStep {
 }  // namespace
 
 std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const std::vector<double>& s_in, double dt,
-                                      const ServoResponse& sv, double tol, long& offset) {
+                                      const ServoResponse& sv, double tol, long& offset,
+                                      const std::vector<double>& swing_r2) {
   offset = 0;
   if (r_in.empty()) return {};
   const bool deflection = sv.model == ServoModel::Deflection;
@@ -116,6 +118,10 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
   const long half_window = coupled ? std::lround(sv.coupling_window_s / dt) : 0;
   if ((split || half_window > 0) && s_in.size() != r_in.size())
     throw InvalidInputError("servo: a tangential compliance or a coupling window needs one arc length sample per reference sample");
+  const bool swing = deflection && sv.swing_inertia_radius_mm > 0;
+  if (swing && swing_r2.size() != r_in.size())
+    throw InvalidInputError("servo: the inertia-rate term needs one wrist-centre distance per reference sample");
+  const double inv_R2 = swing ? 1.0 / (sv.swing_inertia_radius_mm * sv.swing_inertia_radius_mm) : 0.0;
   const Vector6d& Cd = sv.compliance_s2;
   const Vector6d Ct = split ? *sv.tangential_compliance_s2 : Vector6d::Zero();
   const Matrix6d Cm = coupled ? *sv.compliance_matrix_s2 : Matrix6d::Zero();
@@ -135,6 +141,16 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
       // At rest (no arc length to differentiate over) all of the acceleration speeds the path up.
       tang[k] = ds > 1e-9 ? Vector6d((r[k + 1] - r[k - 1]) / ds * sdd) : a;
       curv[k] = a - tang[k];
+    }
+    if (swing) {
+      // J1's torque d/dt(I1 q1') = I1 q1'' + I1' q1', I1 ~ r^2 + const: the second part as an acceleration
+      // (centred differences; zero at rest).  It is a velocity product, so it joins the curvature part.
+      auto r2_at = [&](long k) { return k < pad ? swing_r2.front() : swing_r2[k - pad]; };
+      for (long k = 1; k + 1 < n; ++k) {
+        const double r2_dot = (r2_at(k + 1) - r2_at(k - 1)) / (2.0 * dt);
+        const double q1_dot = (r[k + 1][0] - r[k - 1][0]) / (2.0 * dt);
+        curv[k][0] += r2_dot * q1_dot * inv_R2;
+      }
     }
     if (coupled && half_window == 0) {
       slow.swap(curv);

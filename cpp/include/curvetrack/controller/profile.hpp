@@ -81,6 +81,14 @@ struct ControllerProfile {
   /// is at most its length / this.  ABB logs: z1 corners between collinear MoveL cap the speed near
   /// 800 mm/s at v1000..vmax (2.04 mm of corner path), z10 corners never do.
   double corner_min_time_s = 0.0;
+  /// Turn speed budget of a Cartesian corner path (mm/s; 0 = no such limit): the velocity change
+  /// across the corner, 2 v sin(theta / 2) for a turn of theta between the corner path's end tangents,
+  /// is at most corner_turn_speed_mm_s * (L / 10 mm)^corner_turn_exponent for a corner path of length L,
+  /// in the middle of the corner.  ABB logs (30 deg corners): the dip bottoms at about 750 / 910 / 1190 /
+  /// 1490 / 1800 mm/s for z10 / z20 / z50 / z100 / z200 at v1000..vmax alike, v ~ z^0.3, flatter than any
+  /// curvature (v ~ z^0.5) or corner-time (v ~ z) limit.
+  double corner_turn_speed_mm_s = 0.0;
+  double corner_turn_exponent = 0.3;
   /// MoveC orientation: false = ObjectFrame (slerp start -> end by arc fraction, RobotStudio runs),
   /// true = PathFrame (relative to the circle's path frame, RAPID default on the real robot).
   bool circle_path_frame = false;
@@ -127,6 +135,12 @@ struct ControllerProfile {
   /// 10 mm of the interior.  ABB logs: the arcs bow more than the joint-space model predicts, and
   /// neither corners nor lines show it (a term on every curved stretch overshoots the corners).
   double servo_arc_compliance_s2 = 0.0;
+  /// Deflection model: J1's inertia rate (mm; 0 = off).  J1's inertia grows with the square of the
+  /// wrist centre's distance r from its axis, so its torque d/dt(I1 q1') has the part I1' q1' besides
+  /// I1 q1'': J1's curvature-part acceleration gets 2 r r' q1' / R^2, R = this radius of gyration.  ABB
+  /// logs: the second legs of the 30-degree corner cases (the arm reaching out while J1 turns) bow half
+  /// as much sideways as J1's acceleration alone predicts.
+  double servo_swing_inertia_radius_mm = 0.0;
   Vector6d servo_natural_frequency_rad_s = Vector6d::Zero();
   Vector6d servo_damping = Vector6d::Ones();
   Vector6d servo_delay_s = Vector6d::Zero();
