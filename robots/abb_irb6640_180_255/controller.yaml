@@ -35,7 +35,8 @@ blend:
                                        # MoveL cap the speed at 670-860 mm/s (v1000..vmax): 2.04 / 0.0026 = 785
   corner_turn_speed_mm_s: 300.0        # measured: 30 deg corners dip to ~750 / 910 / 1190 / 1490 / 1800 mm/s at
   corner_turn_exponent: 0.3            # z10 / z20 / z50 / z100 / z200 at v1000..vmax alike (v ~ zone^0.3):
-                                       # 2 v sin(theta/2) <= 300 (L / 10 mm)^0.3 (scan 260..340, 0.2..0.4)
+                                       # 2 v sin(theta/2) <= 300 (L / 10 mm)^0.3; step 8's scan prefers 260
+                                       # for the cycle-time medians, slower than the dips (docs)
   circle_path_frame: false             # RobotStudio runs: ObjectFrame (PathFrame on the real robot)
 servo:
   # Deflection model: logged joints = reference + C_j x (joint acceleration of the reference through a

@@ -53,11 +53,11 @@ struct ServoResponse {
 /// Reference samples r[k] at t = k * dt (held before 0 and after the end), with the TCP arc length
 /// s_mm[k] of each (needed by a tangential compliance; may be empty otherwise) and the squared distance
 /// swing_r2_mm2[k] of the wrist centre from J1's axis (needed by the inertia-rate term; may be empty
-/// otherwise).  Returns the tracked joints
-/// on the same grid: element i is at reference time (i - offset) * dt, element 0 being the last sample
-/// still at the start state (a read-ahead output may leave it before the reference does, offset >= 0),
-/// and the output runs on until every joint is within `settle_tol_rad` of the final reference (at most
-/// 5 s more; the last sample is then set to the final reference).
+/// otherwise).  Returns the tracked joints on the same grid: element i is at reference time
+/// (i - offset) * dt, element 0 being the last sample still at the start state (a read-ahead output may
+/// leave it before the reference does, offset >= 0), and the output runs on until every joint is within
+/// `settle_tol_rad` of the final reference (at most 5 s more; the last sample is then set to the final
+/// reference).
 std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r, const std::vector<double>& s_mm, double dt,
                                       const ServoResponse& servo, double settle_tol_rad, long& offset,
                                       const std::vector<double>& swing_r2_mm2 = {});
