@@ -111,26 +111,6 @@ std::string fmt(double v, int precision = 3) {
   return buf;
 }
 
-// Closest points of the lines a + s ha and b + t hb (unit directions).  Returns their distance.
-double line_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& ha, const Eigen::Vector3d& b,
-                     const Eigen::Vector3d& hb, Eigen::Vector3d* midpoint) {
-  const Eigen::Vector3d n = ha.cross(hb);
-  const double n2 = n.squaredNorm();
-  const Eigen::Vector3d ab = b - a;
-  if (n2 < 1e-20) {
-    // Parallel lines: any point of a is as good as another; report the perpendicular distance.
-    const Eigen::Vector3d perp = ab - ab.dot(ha) * ha;
-    if (midpoint) *midpoint = a + 0.5 * perp;
-    return perp.norm();
-  }
-  const double s = ab.cross(hb).dot(n) / n2;
-  const double t = ab.cross(ha).dot(n) / n2;
-  const Eigen::Vector3d pa = a + s * ha;
-  const Eigen::Vector3d pb = b + t * hb;
-  if (midpoint) *midpoint = 0.5 * (pa + pb);
-  return (pa - pb).norm();
-}
-
 double angle_between_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::atan2(a.cross(b).norm(), a.dot(b)) * kRadToDeg;
 }

@@ -367,4 +367,29 @@ RobotModel RobotModel::load(const std::string& name_or_path, const std::vector<s
   return robot;
 }
 
+double line_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& ha, const Eigen::Vector3d& b,
+                     const Eigen::Vector3d& hb, Eigen::Vector3d* midpoint) {
+  const Eigen::Vector3d n = ha.cross(hb);
+  const double n2 = n.squaredNorm();
+  const Eigen::Vector3d ab = b - a;
+  if (n2 < 1e-20) {
+    // Parallel lines: any point of a is as good as another; report the perpendicular distance.
+    const Eigen::Vector3d perp = ab - ab.dot(ha) * ha;
+    if (midpoint) *midpoint = a + 0.5 * perp;
+    return perp.norm();
+  }
+  const double s = ab.cross(hb).dot(n) / n2;
+  const double t = ab.cross(ha).dot(n) / n2;
+  const Eigen::Vector3d pa = a + s * ha;
+  const Eigen::Vector3d pb = b + t * hb;
+  if (midpoint) *midpoint = 0.5 * (pa + pb);
+  return (pa - pb).norm();
+}
+
+Eigen::Vector3d ZeroGeometry::wrist_centre() const {
+  Eigen::Vector3d c;
+  line_distance(point[3], axis[3], point[4], axis[4], &c);
+  return c;
+}
+
 }  // namespace curvetrack

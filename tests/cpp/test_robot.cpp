@@ -58,6 +58,14 @@ TEST(Robot, AbbZeroGeometryMatchesProductOfExponentials) {
   EXPECT_LT((g.base_T_flange.translation() - Eigen::Vector3d(1662.5, 0, 2055)).norm(), 1e-9);
   EXPECT_LT((g.base_T_flange.linear().col(2) - Eigen::Vector3d::UnitX()).norm(), 1e-12);
   EXPECT_LT((g.base_T_flange.linear().col(0) + Eigen::Vector3d::UnitZ()).norm(), 1e-12);
+  // The wrist centre: J4 (along x at z = 2055) meets J5 (along y through x = 1462.5).
+  EXPECT_LT((g.wrist_centre() - Eigen::Vector3d(1462.5, 0, 2055)).norm(), 1e-9);
+  // Skew and parallel lines: the midpoint of the closest approach, the distance between them.
+  Eigen::Vector3d mid;
+  EXPECT_NEAR(line_distance({0, 0, 0}, {1, 0, 0}, {0, 0, 4}, {0, 1, 0}, &mid), 4.0, 1e-12);
+  EXPECT_LT((mid - Eigen::Vector3d(0, 0, 2)).norm(), 1e-12);
+  EXPECT_NEAR(line_distance({0, 0, 0}, {1, 0, 0}, {5, 3, 0}, {1, 0, 0}, &mid), 3.0, 1e-12);
+  EXPECT_NEAR(mid.y(), 1.5, 1e-12);
 }
 
 TEST(Robot, FanucCoupledLimitsAndControllerJ3) {

@@ -279,18 +279,22 @@ def _fidelity_module():
     return mod
 
 
+def _shipped_and_changed(fid, case_dir, **profile_changes):
+    """The case with its robot's shipped profile, and with `profile_changes` applied to it."""
+    shipped = fid.CaseContext(case_dir)
+    prof = fid.CaseContext(case_dir).profile
+    for name, value in profile_changes.items():
+        setattr(prof, name, value)
+    return shipped, fid.CaseContext(case_dir, prof), {r["file"]: r for r in fid.read_index(case_dir)}
+
+
 def test_corner_turn_budget_reproduces_the_recorded_30_degree_corners(shared):
     # The recorded 30-degree corners dip by zone alone (v ~ zone^0.3, the same at v1500 and vmax); without
     # the turn budget the joint-acceleration limit lets the emulator through them too fast: its cycle
     # time is short by 3-7 % and its path misses the recorded one by 15-35 % more.
     fid = _fidelity_module()
-    case = shared / "rsdata" / "movel_30_car"
-    shipped = fid.CaseContext(case)
+    shipped, without, rows = _shipped_and_changed(fid, shared / "rsdata" / "movel_30_car", corner_turn_speed_mm_s=0.0)
     assert shipped.profile.corner_turn_speed_mm_s > 0
-    prof = fid.CaseContext(case).profile
-    prof.corner_turn_speed_mm_s = 0.0
-    without = fid.CaseContext(case, prof)
-    rows = {r["file"]: r for r in fid.read_index(case)}
     for run in ("v1500_z20.csv", "v1500_z50.csv", "vmax_z20.csv", "vmax_z50.csv"):
         a = fid.evaluate_run(shipped, rows[run])
         b = fid.evaluate_run(without, rows[run])
@@ -307,19 +311,12 @@ def test_j1_inertia_rate_brings_the_reaching_legs_onto_the_recordings(shared):
     fid = _fidelity_module()
     for case, runs in (("movel_30_car", ("v500_z10.csv", "v1000_z10.csv", "v1000_z500.csv")),
                        ("movelcl_30_car", ("v500_z10.csv", "v1000_z10.csv"))):
-        shipped = fid.CaseContext(shared / "rsdata" / case)
+        shipped, without, rows = _shipped_and_changed(fid, shared / "rsdata" / case, servo_swing_inertia_radius_mm=0.0)
         assert shipped.profile.servo_swing_inertia_radius_mm > 0
-        prof = fid.CaseContext(shared / "rsdata" / case).profile
-        prof.servo_swing_inertia_radius_mm = 0.0
-        without = fid.CaseContext(shared / "rsdata" / case, prof)
-        rows = {r["file"]: r for r in fid.read_index(shared / "rsdata" / case)}
         for run in runs:
             a, b = fid.evaluate_run(shipped, rows[run]), fid.evaluate_run(without, rows[run])
             assert a["mm_mean"] < 0.9 * b["mm_mean"], (case, run, a["mm_mean"], b["mm_mean"])
             assert a["T_emu"] == b["T_emu"]  # a servo term: the timing stays
-    smooth = fid.CaseContext(shared / "rsdata" / "movel_smooth")
-    prof = fid.CaseContext(shared / "rsdata" / "movel_smooth").profile
-    prof.servo_swing_inertia_radius_mm = 0.0
-    row = {r["file"]: r for r in fid.read_index(shared / "rsdata" / "movel_smooth")}["v1000_z10.csv"]
-    a, b = fid.evaluate_run(smooth, row), fid.evaluate_run(fid.CaseContext(shared / "rsdata" / "movel_smooth", prof), row)
+    shipped, without, rows = _shipped_and_changed(fid, shared / "rsdata" / "movel_smooth", servo_swing_inertia_radius_mm=0.0)
+    a, b = fid.evaluate_run(shipped, rows["v1000_z10.csv"]), fid.evaluate_run(without, rows["v1000_z10.csv"])
     assert abs(a["mm_mean"] - b["mm_mean"]) < 0.05 * b["mm_mean"]

@@ -53,7 +53,16 @@ struct ZeroGeometry {
   std::array<Eigen::Vector3d, 6> axis;   ///< unit joint axes
   std::array<Eigen::Vector3d, 6> point;  ///< a point on each axis (the joint origin)
   Pose base_T_flange = Pose::Identity(); ///< flange frame at q = 0
+
+  /// The wrist centre at q = 0 (mm): where the axes of J4 and J5 meet, else the midpoint of their
+  /// closest approach (line_distance).
+  Eigen::Vector3d wrist_centre() const;
 };
+
+/// Closest approach of the lines a + s ha and b + t hb (unit directions): returns their distance (mm)
+/// and, with `midpoint`, the midpoint of the two closest points (parallel lines: a point halfway).
+double line_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& ha, const Eigen::Vector3d& b,
+                     const Eigen::Vector3d& hb, Eigen::Vector3d* midpoint = nullptr);
 
 class RobotModel {
  public:

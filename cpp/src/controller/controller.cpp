@@ -28,16 +28,6 @@ Controller::Controller(const RobotModel& robot, const Pose& flange_T_tcp, Contro
   profile_.check();
   if (InverseKinematics::structure_problem(robot).empty())
     closed_form_ = std::make_shared<const InverseKinematics>(robot, flange_T_tcp);
-  // Closest approach of the lines of axes 4 and 5 (their midpoint); parallel axes: joint 5's origin.
-  const ZeroGeometry& g = robot.zero_geometry();
-  const Eigen::Vector3d a = g.axis[3].normalized(), b = g.axis[4].normalized(), w0 = g.point[3] - g.point[4];
-  const double ab = a.dot(b), den = 1.0 - ab * ab;
-  if (den > 1e-9) {
-    const double ta = (ab * b.dot(w0) - a.dot(w0)) / den, tb = (b.dot(w0) - ab * a.dot(w0)) / den;
-    wrist_centre_at_zero_ = 0.5 * (g.point[3] + ta * a + g.point[4] + tb * b);
-  } else {
-    wrist_centre_at_zero_ = g.point[4];
-  }
 }
 
 Controller::Controller(const RobotModel& robot, const std::string& tool)
@@ -153,12 +143,13 @@ EmulationResult Controller::run(const Program& program, const EmulationOptions& 
     // The inertia-rate term needs the wrist centre's squared distance from J1's axis per sample.
     std::vector<double> swing_r2;
     if (profile_.servo_model == ServoModel::Deflection && profile_.servo_swing_inertia_radius_mm > 0) {
+      // The wrist centre sits on link 3; J1 keeps its distance from J1's own axis.
       const ZeroGeometry& g = robot_.zero_geometry();
-      const Eigen::Vector3d z1 = g.axis[0].normalized();
+      const Eigen::Vector3d wc0 = g.wrist_centre();
       swing_r2.reserve(qr.size());
       for (Vector6d q : qr) {
-        q[0] = 0.0;  // J1 keeps the distance from its own axis
-        swing_r2.push_back((kin_.link_point(q, 3, wrist_centre_at_zero_) - g.point[0]).cross(z1).squaredNorm());
+        q[0] = 0.0;
+        swing_r2.push_back((kin_.link_point(q, 3, wc0) - g.point[0]).cross(g.axis[0]).squaredNorm());
       }
     }
     qs = track_reference(qr, sr, dt_ctrl, ServoResponse::of(profile_), opt.settle_position_tol_rad, offset, swing_r2);

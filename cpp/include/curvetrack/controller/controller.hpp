@@ -82,9 +82,6 @@ class Controller {
   // The arm's analytic IK when it has the ortho-parallel structure (null otherwise): the path's IK
   // tracking then costs a fraction of Newton's.  Shared: a Controller stays cheap to copy.
   std::shared_ptr<const InverseKinematics> closed_form_;
-  // The wrist centre at q = 0 (where axes 4 and 5 meet, else their closest approach): its distance
-  // from J1's axis sets J1's inertia for the servo's inertia-rate term.
-  Eigen::Vector3d wrist_centre_at_zero_ = Eigen::Vector3d::Zero();
 };
 
 /// The TCP a program runs with: its tool_frame when given, else the robot's named tool.
