@@ -7,6 +7,7 @@
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --arc-only [--arc-grid 0,4e-5,...] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --corner-turn-only [--turn-grid 260,300,340] [--turn-exponents 0.2,0.3,0.4] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --swing-only [--swing-grid 0,1800,2090,2400] [--write]
+    python tools/calibrate_abb_profile.py --data ../shared/rsdata --dip-only [--dip-grid 0,0.07,0.08,0.09,0.1] [--write]
 
 Only the recordings in --data are used (the shared RobotStudio logs, ../shared/rsdata).  Steps:
  1. log clock: median plateau TCP speed / programmed speed over the v50..v1000 runs -> log_clock_factor;
@@ -45,6 +46,9 @@ Only the recordings in --data are used (the shared RobotStudio logs, ../shared/r
  9. (--swing-only, on the profile as it is) J1's inertia-rate radius servo.swing_inertia_radius_mm
     (J1's curvature-part acceleration gets 2 r r' q1' / R^2, r the wrist centre's distance from J1's
     axis): a scan of --swing-grid on the servo terms of the objective, all runs at v300..vmax.
+10. (--dip-only, on the profile as it is) the floor on the duration of ramps between moving speeds,
+    time_law.dip_ramp_time_per_speed_s (s per m/s of the ramp's top speed): a scan of --dip-grid on
+    the whole objective (it moves the cycle times), all runs at v300..vmax.
 The net delay (0.022 s) does not change any metric measured from the motion start and is not fitted.
 Prints the fitted values (and with --write updates the yaml in place).  Needs the staged curvetrack
 package on PYTHONPATH and bench/fidelity.py (imported from the repository).
@@ -341,6 +345,11 @@ def swing_scan(ctxs, grid) -> dict:
     return dict(swing_inertia_radius_mm=float(best["servo_swing_inertia_radius_mm"]))
 
 
+def dip_scan(ctxs, grid) -> dict:
+    best = profile_scan(ctxs, [{"dip_ramp_time_per_speed_s": d} for d in grid], cycle_time=True)
+    return dict(dip_ramp_time_per_speed_s=float(best["dip_ramp_time_per_speed_s"]))
+
+
 def write_yaml(values: dict) -> None:
     text = YAML.read_text()
     for key, val in values.items():
@@ -387,6 +396,8 @@ def main() -> int:
     ap.add_argument("--turn-exponents", default="0.2,0.3,0.4", help="step 8: exponents gamma to scan")
     ap.add_argument("--swing-only", action="store_true", help="only step 9, on the profile as it is")
     ap.add_argument("--swing-grid", default="0,1800,2090,2400", help="step 9: J1 inertia-rate radii to scan (mm; 0 = off)")
+    ap.add_argument("--dip-only", action="store_true", help="only step 10, on the profile as it is")
+    ap.add_argument("--dip-grid", default="0,0.07,0.08,0.09,0.1", help="step 10: dip ramp times to scan (s per m/s; 0 = off)")
     ap.add_argument("--exclude", default="", help="comma-separated case names left out of the fit (to check it on them)")
     args = ap.parse_args()
     left_out = {c for c in args.exclude.split(",") if c}
@@ -396,6 +407,8 @@ def main() -> int:
         values = arc_scan(ctxs, [float(v) for v in args.arc_grid.split(",")])
     elif args.corner_turn_only:
         values = corner_turn_scan(ctxs, [float(v) for v in args.turn_grid.split(",")], [float(v) for v in args.turn_exponents.split(",")])
+    elif args.dip_only:
+        values = dip_scan(ctxs, [float(v) for v in args.dip_grid.split(",")])
     elif args.swing_only:
         values = swing_scan(ctxs, [float(v) for v in args.swing_grid.split(",")])
     elif args.servo_matrix_only:

@@ -20,6 +20,11 @@ time_law:
   brake_only_to_stop: true
   ramp_truncation: true
   rest_ramp_extra_s: 0.02915  # ramps from or to rest (start, stop, fine passes) last this much longer (step 3-4)
+  # A ramp between moving speeds (a corner dip) lasts at least this many s per m/s of its top speed,
+  # however shallow: measured, 30 deg corner dips of 12 % and 27 % at v1000 take ~0.1 s each way, 50 %
+  # at v1500 ~0.14 s, at vmax ~0.15 s; scanned on the whole objective (step 10: 0 / 0.07 / 0.08 / 0.09
+  # give 16.43 / 15.38 / 15.38 / 16.16).
+  dip_ramp_time_per_speed_s: 0.08
   max_mean_acceleration_mm_s2: 8100.0  # measured on the vmax ramps: peak 12.7 m/s^2 = pi/2 x 8.1
   max_normal_acceleration_mm_s2: 25170  # fitted (step 3); measured first: ~750 mm/s through a 30 deg z10 corner (radius ~28 mm), 20 m/s^2
   fine_pass_speed_fraction: 0.0        # measured: intermediate fine points passed at ~16 mm/s, no dwell
@@ -35,8 +40,8 @@ blend:
                                        # MoveL cap the speed at 670-860 mm/s (v1000..vmax): 2.04 / 0.0026 = 785
   corner_turn_speed_mm_s: 300.0        # measured: 30 deg corners dip to ~750 / 910 / 1190 / 1490 / 1800 mm/s at
   corner_turn_exponent: 0.3            # z10 / z20 / z50 / z100 / z200 at v1000..vmax alike (v ~ zone^0.3):
-                                       # 2 v sin(theta/2) <= 300 (L / 10 mm)^0.3; step 8's scan prefers 260
-                                       # for the cycle-time medians, slower than the dips (docs)
+                                       # 2 v sin(theta/2) <= 300 (L / 10 mm)^0.3; step 8's scan optimum
+                                       # with the dip floor (260 / 300 / 340: 15.81 / 15.38 / 15.63)
   circle_path_frame: false             # RobotStudio runs: ObjectFrame (PathFrame on the real robot)
 servo:
   # Deflection model: logged joints = reference + C_j x (joint acceleration of the reference through a

@@ -631,18 +631,27 @@ TEST(Controller, SmallZonesCapTheCornerSpeedByTheCornerTime) {
   EXPECT_THROW(prof.check(), InvalidInputError);
 }
 
+namespace {
+// The ABB profile with the corner speed left to the turn budget: no shortest corner time, joint
+// acceleration and normal acceleration limits raised out of the way, the log clock at 1.
+ControllerProfile turn_budget_only_profile(const RobotModel& r) {
+  ControllerProfile prof = ControllerProfile::for_robot(r);
+  prof.log_clock_factor = 1.0;
+  prof.corner_min_time_s = 0.0;
+  prof.joint_acceleration_scale = 50.0;
+  prof.max_normal_acceleration_mm_s2 = 1e9;
+  return prof;
+}
+}  // namespace
+
 TEST(Controller, CornerTurnBudgetSetsTheDipByTurnAngleAndCornerLength) {
   // Two MoveL legs turning by theta at v1500: the slowest speed in the corner is the turn budget
   // 300 mm/s (L / 10 mm)^0.3 / (2 sin(theta / 2)) for a corner path of length L ~ 2 x 1.02 x zone,
   // wherever the joint limits allow more (their scale is raised here so that only the budget binds).
   const RobotModel r = abb();
-  ControllerProfile prof = ControllerProfile::for_robot(r);
-  prof.log_clock_factor = 1.0;
-  prof.corner_min_time_s = 0.0;
+  ControllerProfile prof = turn_budget_only_profile(r);
   prof.corner_turn_speed_mm_s = 300.0;
   prof.corner_turn_exponent = 0.3;
-  prof.joint_acceleration_scale = 50.0;
-  prof.max_normal_acceleration_mm_s2 = 1e9;
   auto slowest_corner_speed = [&](const ControllerProfile& pr, double theta_deg, const char* zone) {
     const double th = theta_deg * M_PI / 180.0;
     const Eigen::Vector3d leg2 = 400.0 * Eigen::Vector3d(std::sin(th), std::cos(th), 0.0);
@@ -673,6 +682,56 @@ TEST(Controller, CornerTurnBudgetSetsTheDipByTurnAngleAndCornerLength) {
   EXPECT_THROW(prof.check(), InvalidInputError);
   prof.corner_turn_speed_mm_s = 300.0;
   prof.corner_turn_exponent = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(prof.check(), InvalidInputError);
+}
+
+TEST(Controller, ShallowCornerDipsRampOverTheDipFloorOfTheirTopSpeed) {
+  // A 30 degree z20 corner at v1000 whose only limit is the turn budget (~885 mm/s): a dip of ~12 %.
+  // The ramp law alone plans it as a change of half the top speed and brakes in ~0.02 s; the floor
+  // stretches both ramps to dip_ramp_time_per_speed_s x 1 m/s, as the ABB logs show (~0.1 s).
+  const RobotModel r = abb();
+  ControllerProfile prof = turn_budget_only_profile(r);
+  const double th = 30.0 * M_PI / 180.0;
+  const Program p = line_program(r, home(), {{0, 400, 0}, 400.0 * Eigen::Vector3d(std::sin(th), std::cos(th), 0.0)}, abb_speed("v1000"),
+                                 abb_zone("z20"));
+  struct Dip {
+    double v_min, down_s, up_s;
+  };
+  auto dip = [&](const ControllerProfile& pr) {
+    const EmulationResult res = Controller(r, r.tool("paint_gun").flange_T_tcp, pr).run(p, kinematic());
+    const std::vector<double>& v = res.tcp_speed_mm_s;
+    const long n = static_cast<long>(v.size());
+    long k_min = n / 4;
+    for (long k = n / 4; k < 3 * n / 4; ++k)
+      if (v[k] < v[k_min]) k_min = k;
+    const double top = *std::max_element(v.begin(), v.begin() + k_min);  // the plateau before the corner
+    const double dv = top - v[k_min];
+    // 1 % .. 99 % of the change on each side: 0.8724 of a sin^2 ramp's duration.
+    auto time_at = [&](double level, long from, int dir) {
+      for (long k = from; k > 0 && k + 1 < n; k += dir)
+        if ((v[k] - level) * (v[k + dir] - level) <= 0) return res.t[static_cast<std::size_t>(k)];
+      return std::nan("");
+    };
+    const double hi = top - 0.01 * dv, lo = v[k_min] + 0.01 * dv;
+    return Dip{v[k_min], (time_at(lo, k_min, -1) - time_at(hi, k_min, -1)) / 0.8724,
+               (time_at(hi, k_min, +1) - time_at(lo, k_min, +1)) / 0.8724};
+  };
+  ControllerProfile off = prof;
+  off.dip_ramp_time_per_speed_s = 0.0;
+  prof.dip_ramp_time_per_speed_s = 0.1;
+  const Dip a = dip(off), b = dip(prof);
+  EXPECT_LT(a.v_min, 0.92 * 1000.0);
+  EXPECT_NEAR(b.v_min, a.v_min, 0.005 * a.v_min);  // the same corner speed, reached more gently
+  EXPECT_LT(a.down_s, 0.04);
+  EXPECT_NEAR(b.down_s, 0.1, 0.004);
+  EXPECT_NEAR(b.up_s, 0.1, 0.004);
+  // Ramps from rest are not floored: the start is the same.
+  const EmulationResult ra = Controller(r, r.tool("paint_gun").flange_T_tcp, off).run(p, kinematic());
+  const EmulationResult rb = Controller(r, r.tool("paint_gun").flange_T_tcp, prof).run(p, kinematic());
+  EXPECT_NEAR(crossing_time(ra, 900.0), crossing_time(rb, 900.0), 1e-9);
+  prof.dip_ramp_time_per_speed_s = -0.1;
+  EXPECT_THROW(prof.check(), InvalidInputError);
+  prof.dip_ramp_time_per_speed_s = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(prof.check(), InvalidInputError);
 }
 

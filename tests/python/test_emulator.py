@@ -303,6 +303,21 @@ def test_corner_turn_budget_reproduces_the_recorded_30_degree_corners(shared):
         assert a["T_emu"] > b["T_emu"]  # the budget only slows corners down
 
 
+def test_dip_ramp_floor_gives_the_recorded_corner_dips_their_width(shared):
+    # The recorded 30-degree corner dips ramp for ~0.1 s per m/s of plateau speed each way however
+    # shallow they are (12 % at v1000 z20).  Planned by their speed change alone they brake in
+    # 0.02-0.05 s: the emulated path then swings into the corner harder than the recorded one (25-40 %
+    # more mean mismatch on these runs) and the cycle time is off by 1.3-3 % instead of < 1 %.
+    fid = _fidelity_module()
+    shipped, without, rows = _shipped_and_changed(fid, shared / "rsdata" / "movel_30_car", dip_ramp_time_per_speed_s=0.0)
+    assert shipped.profile.dip_ramp_time_per_speed_s > 0
+    for run in ("v1000_z10.csv", "v1000_z20.csv", "v1500_z50.csv", "vmax_z50.csv"):
+        a, b = fid.evaluate_run(shipped, rows[run]), fid.evaluate_run(without, rows[run])
+        assert a["mm_mean"] < 0.85 * b["mm_mean"], (run, a["mm_mean"], b["mm_mean"])
+        assert a["cyc"] < b["cyc"] - 0.003, (run, a["cyc"], b["cyc"])
+        assert a["cyc"] < 0.01, (run, a["cyc"])
+
+
 def test_j1_inertia_rate_brings_the_reaching_legs_onto_the_recordings(shared):
     # On the second leg of the 30-degree corner cases the arm reaches out while J1 turns: J1's torque
     # has the inertia-rate part I1' q1', and without it the emulated leg bows sideways twice as much as

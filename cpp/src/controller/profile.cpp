@@ -69,6 +69,7 @@ void ControllerProfile::check() const {
   if (!(ramp_time_s + ramp_time_per_speed_s > 0)) throw InvalidInputError("controller profile: ramp durations must not be zero");
   positive(brake_time_factor, "brake_time_factor");
   nonneg(rest_ramp_extra_s, "rest_ramp_extra_s");
+  nonneg(dip_ramp_time_per_speed_s, "dip_ramp_time_per_speed_s");
   positive(max_mean_acceleration_mm_s2, "max_mean_acceleration_mm_s2");
   positive(max_normal_acceleration_mm_s2, "max_normal_acceleration_mm_s2");
   nonneg(fine_pass_speed_fraction, "fine_pass_speed_fraction");
@@ -155,6 +156,7 @@ ControllerProfile ControllerProfile::load(const std::string& file) {
   p.brake_only_to_stop = flag(tl, "brake_only_to_stop", p.brake_only_to_stop, "time_law");
   p.ramp_truncation = flag(tl, "ramp_truncation", p.ramp_truncation, "time_law");
   p.rest_ramp_extra_s = number(tl, "rest_ramp_extra_s", p.rest_ramp_extra_s, file, "time_law");
+  p.dip_ramp_time_per_speed_s = number(tl, "dip_ramp_time_per_speed_s", p.dip_ramp_time_per_speed_s, file, "time_law");
   p.max_mean_acceleration_mm_s2 = number(tl, "max_mean_acceleration_mm_s2", p.max_mean_acceleration_mm_s2, file, "time_law");
   p.max_normal_acceleration_mm_s2 = number(tl, "max_normal_acceleration_mm_s2", p.max_normal_acceleration_mm_s2, file, "time_law");
   p.fine_pass_speed_fraction = number(tl, "fine_pass_speed_fraction", p.fine_pass_speed_fraction, file, "time_law");

@@ -18,6 +18,9 @@ constexpr double kMinSpeedMmS = 1e-2;  // below this the path is treated as bloc
 // change of at least this fraction of the ramp's top speed.  The logs show changes of 40-100 %; the
 // law T(dv) would give a vanishing acceleration for dv -> 0 and the planning iteration would not settle.
 constexpr double kMinPlannedChange = 0.5;
+// The dip-ramp floor plans a change of at least this fraction of the top speed (ripples along a limit
+// curve keep a finite acceleration).
+constexpr double kMinDipChange = 0.1;
 // Planning passes with ramp accelerations updated from the previous pass's ramps.  The update is a
 // contraction for an isolated peak (16 -> 793 -> 701 -> 674 -> 667 mm/s between the fine points of a
 // v1000 program; fixed point 665), but on dense corner sequences a ramp can switch between two shapes
@@ -361,6 +364,7 @@ TimeLaw::TimeLaw(const Path& path, const RobotModel& robot, const ControllerProf
       const double f = r.cls < 0 && (to_stop || !profile.brake_only_to_stop) ? profile.brake_time_factor : 1.0;
       // The speed change the ramp is planned for: its own (ramp_by_speed_change), or 0 -> the
       // programmed speed of each node's move.
+      double a_run = 0.0;
       for (int k = r.c; k < r.e; ++k) {
         std::vector<double>& dst = r.cls > 0 ? acc : dec;
         const int i = cell_node[k];
@@ -368,9 +372,32 @@ TimeLaw::TimeLaw(const Path& path, const RobotModel& robot, const ControllerProf
                                    ? std::max(r.vt - v_lo, kMinPlannedChange * std::max(r.vt, std::max(r.va, r.vb)))
                                    : std::max(sem[i]->tcp_speed_mm_s, 1e-3);
         const double T_plan = ramp_duration(profile, plan_dv, false) + (from_rest ? profile.rest_ramp_extra_s : 0.0);
-        const double a_new = std::min(plan_dv / (T_plan * f), profile.max_mean_acceleration_mm_s2 / f);
+        double a_new = std::min(plan_dv / (T_plan * f), profile.max_mean_acceleration_mm_s2 / f);
+        if (profile.ramp_by_speed_change && profile.dip_ramp_time_per_speed_s > 0 && !from_rest && !to_stop) {
+          // A ramp between moving speeds (a corner dip) lasts at least dip_ramp_time_per_speed_s x its
+          // top speed, however shallow it is.
+          const double v_top = std::max(r.vt, std::max(r.va, r.vb));
+          const double dv = std::max(r.vt - v_lo, kMinDipChange * v_top);
+          a_new = std::min(a_new, dv / (profile.dip_ramp_time_per_speed_s * (v_top / 1000.0) * f));
+        }
         change = std::max(change, std::abs(dst[i] - a_new) / a_new);
         dst[i] = a_new;
+        a_run = a_new;
+      }
+      // A gentler ramp needs more path than the run had: give the nodes it will reach the same rate,
+      // else the next pass brakes (accelerates) at the old rate there and the ramp only grows by the
+      // length of its previous pass.
+      if (profile.ramp_by_speed_change && a_run > 0) {
+        const double top = std::max(r.va, r.vb), low = std::min(r.va, r.vb);
+        const double need = (top * top - low * low) / (2.0 * a_run);
+        std::vector<double>& dst = r.cls > 0 ? acc : dec;
+        if (r.cls > 0) {
+          const double s_a = cells[r.c].s0, s_to = s_a + need;
+          for (int i = cell_node[r.e - 1] + 1; i < N && s_[i] < s_to; ++i) dst[i] = a_run;
+        } else {
+          const double s_b = cells[r.e - 1].s1, s_from = s_b - need;
+          for (int i = cell_node[r.c] - 1; i >= 0 && s_[i] > s_from; --i) dst[i] = a_run;
+        }
       }
     }
     if (change < 1e-3) break;

@@ -56,6 +56,11 @@ struct ControllerProfile {
   /// fine_pass_speed_min_mm_s) last this much longer (s).  ABB logs: 0 -> 1000 mm/s and the ramps into and
   /// out of fine points take ~0.2 s, corner dips of a similar change ~0.13 s.
   double rest_ramp_extra_s = 0.0;
+  /// With ramp_by_speed_change: a ramp between two moving speeds (a corner dip, a change of programmed
+  /// speed) lasts at least this many s per m/s of its top speed, however small its speed change; 0 =
+  /// no such floor.  ABB logs: a 30 deg corner dip of 12 % or 27 % at v1000 takes ~0.1 s each way,
+  /// as long as one of 50 % at v1500 takes ~0.14 s.
+  double dip_ramp_time_per_speed_s = 0.0;
   /// Cap on the mean tangential acceleration of a ramp (mm/s^2); the sin^2 peak is pi/2 times this.
   double max_mean_acceleration_mm_s2 = 8100.0;
   /// Cap on the TCP normal (centripetal) acceleration in corner paths (mm/s^2): gives the corner
