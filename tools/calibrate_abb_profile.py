@@ -9,6 +9,7 @@
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --swing-only [--swing-grid 0,1800,2090,2400] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --dip-only [--dip-grid 0,0.07,0.08,0.09,0.1] [--write]
 
+Every step takes --jobs N: worker processes that emulate the runs of each evaluation.
 Only the recordings in --data are used (the shared RobotStudio logs, ../shared/rsdata).  Steps:
  1. log clock: median plateau TCP speed / programmed speed over the v50..v1000 runs -> log_clock_factor;
  2. servo compliance: linear least squares of the recorded path deviation from the kinematic
@@ -196,10 +197,29 @@ def coupled_regression(ctxs, speeds=("v300", "v500", "v1000", "v1500"), zones=("
     return C
 
 
+# Worker processes for run_groups (--jobs): forked per call, so that each sees the profiles as the
+# caller has just set them; the runs to emulate are handed over through this module global.
+JOBS = 1
+_RUNS: list = []
+
+
+def _evaluate_share(share: tuple[int, int]) -> list[dict]:
+    first, step = share
+    return [F.evaluate_run(ctx, row) for ctx, row in _RUNS[first::step]]
+
+
 def run_groups(ctxs, runs) -> dict:
+    global _RUNS
+    if JOBS > 1:
+        import multiprocessing
+
+        _RUNS = runs
+        with multiprocessing.get_context("fork").Pool(JOBS) as pool:
+            results = [r for part in pool.map(_evaluate_share, [(k, JOBS) for k in range(JOBS)]) for r in part]
+    else:
+        results = [F.evaluate_run(ctx, row) for ctx, row in runs]
     groups: dict[str, list] = {}
-    for ctx, row in runs:
-        r = F.evaluate_run(ctx, row)
+    for r in results:
         groups.setdefault(r["speed"], []).append(r)
     return groups
 
@@ -398,8 +418,11 @@ def main() -> int:
     ap.add_argument("--swing-grid", default="0,1800,2090,2400", help="step 9: J1 inertia-rate radii to scan (mm; 0 = off)")
     ap.add_argument("--dip-only", action="store_true", help="only step 10, on the profile as it is")
     ap.add_argument("--dip-grid", default="0,0.07,0.08,0.09,0.1", help="step 10: dip ramp times to scan (s per m/s; 0 = off)")
+    ap.add_argument("--jobs", type=int, default=1, help="worker processes emulating the runs of each evaluation")
     ap.add_argument("--exclude", default="", help="comma-separated case names left out of the fit (to check it on them)")
     args = ap.parse_args()
+    global JOBS
+    JOBS = max(1, args.jobs)
     left_out = {c for c in args.exclude.split(",") if c}
     cases = sorted(d for d in args.data.iterdir() if (d / "program.json").exists() and d.name not in left_out)
     ctxs = [F.CaseContext(c) for c in cases]

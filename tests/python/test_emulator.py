@@ -335,3 +335,18 @@ def test_j1_inertia_rate_brings_the_reaching_legs_onto_the_recordings(shared):
     shipped, without, rows = _shipped_and_changed(fid, shared / "rsdata" / "movel_smooth", servo_swing_inertia_radius_mm=0.0)
     a, b = fid.evaluate_run(shipped, rows["v1000_z10.csv"]), fid.evaluate_run(without, rows["v1000_z10.csv"])
     assert abs(a["mm_mean"] - b["mm_mean"]) < 0.05 * b["mm_mean"]
+
+
+def test_calibration_scan_gives_the_same_objective_with_worker_processes(shared):
+    # --jobs splits each evaluation's runs over forked workers that see the profile as just set: the
+    # scan must print the same objectives (two settings, so that a stale profile in a worker would show).
+    cases = sorted(p.name for p in (shared / "rsdata").iterdir() if (p / "program.json").exists())
+    keep = "movel_30_car"
+    assert keep in cases
+    cmd = [sys.executable, str(REPO / "tools" / "calibrate_abb_profile.py"), "--data", str(shared / "rsdata"), "--dip-only",
+           "--dip-grid", "0,0.08", "--exclude", ",".join(c for c in cases if c != keep)]
+    serial = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+    forked = subprocess.run(cmd + ["--jobs", "2"], capture_output=True, text=True, check=True).stdout
+    lines = [line for line in serial.splitlines() if "objective" in line]
+    assert len(lines) == 2 and lines[0] != lines[1], serial
+    assert [line for line in forked.splitlines() if "objective" in line] == lines
