@@ -57,6 +57,7 @@ package on PYTHONPATH and bench/fidelity.py (imported from the repository).
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import re
 import sys
 from pathlib import Path
@@ -211,8 +212,6 @@ def _evaluate_share(share: tuple[int, int]) -> list[dict]:
 def run_groups(ctxs, runs) -> dict:
     global _RUNS
     if JOBS > 1:
-        import multiprocessing
-
         _RUNS = runs
         with multiprocessing.get_context("fork").Pool(JOBS) as pool:
             results = [r for part in pool.map(_evaluate_share, [(k, JOBS) for k in range(JOBS)]) for r in part]
@@ -349,25 +348,16 @@ def profile_scan(ctxs, settings: list[dict], cycle_time: bool) -> dict:
     return dict(best[1])
 
 
-def arc_scan(ctxs, grid) -> dict:
-    best = profile_scan(ctxs, [{"servo_arc_compliance_s2": K} for K in grid], cycle_time=False)
-    return dict(arc_compliance_s2=float(best["servo_arc_compliance_s2"]))
+def scalar_scan(ctxs, attr: str, key: str, grid, cycle_time: bool) -> dict:
+    """Steps 7, 9, 10: the best of `grid` for one profile attribute, as the yaml key it is written to."""
+    best = profile_scan(ctxs, [{attr: v} for v in grid], cycle_time=cycle_time)
+    return {key: float(best[attr])}
 
 
 def corner_turn_scan(ctxs, budgets, exponents) -> dict:
     settings = [{"corner_turn_speed_mm_s": A, "corner_turn_exponent": g} for A in budgets for g in exponents]
     best = profile_scan(ctxs, settings, cycle_time=True)
     return dict(corner_turn_speed_mm_s=float(best["corner_turn_speed_mm_s"]), corner_turn_exponent=float(best["corner_turn_exponent"]))
-
-
-def swing_scan(ctxs, grid) -> dict:
-    best = profile_scan(ctxs, [{"servo_swing_inertia_radius_mm": R} for R in grid], cycle_time=False)
-    return dict(swing_inertia_radius_mm=float(best["servo_swing_inertia_radius_mm"]))
-
-
-def dip_scan(ctxs, grid) -> dict:
-    best = profile_scan(ctxs, [{"dip_ramp_time_per_speed_s": d} for d in grid], cycle_time=True)
-    return dict(dip_ramp_time_per_speed_s=float(best["dip_ramp_time_per_speed_s"]))
 
 
 def write_yaml(values: dict) -> None:
@@ -423,17 +413,21 @@ def main() -> int:
     args = ap.parse_args()
     global JOBS
     JOBS = max(1, args.jobs)
+    def grid(text: str) -> list[float]:
+        return [float(v) for v in text.split(",")]
+
     left_out = {c for c in args.exclude.split(",") if c}
     cases = sorted(d for d in args.data.iterdir() if (d / "program.json").exists() and d.name not in left_out)
     ctxs = [F.CaseContext(c) for c in cases]
     if args.arc_only:
-        values = arc_scan(ctxs, [float(v) for v in args.arc_grid.split(",")])
+        values = scalar_scan(ctxs, "servo_arc_compliance_s2", "arc_compliance_s2", grid(args.arc_grid), cycle_time=False)
     elif args.corner_turn_only:
-        values = corner_turn_scan(ctxs, [float(v) for v in args.turn_grid.split(",")], [float(v) for v in args.turn_exponents.split(",")])
+        values = corner_turn_scan(ctxs, grid(args.turn_grid), grid(args.turn_exponents))
     elif args.dip_only:
-        values = dip_scan(ctxs, [float(v) for v in args.dip_grid.split(",")])
+        # The floor moves the cycle times: the whole objective.
+        values = scalar_scan(ctxs, "dip_ramp_time_per_speed_s", "dip_ramp_time_per_speed_s", grid(args.dip_grid), cycle_time=True)
     elif args.swing_only:
-        values = swing_scan(ctxs, [float(v) for v in args.swing_grid.split(",")])
+        values = scalar_scan(ctxs, "servo_swing_inertia_radius_mm", "swing_inertia_radius_mm", grid(args.swing_grid), cycle_time=False)
     elif args.servo_matrix_only:
         C = coupled_regression(ctxs, ridge=args.ridge)
         values = dict(compliance_matrix_s2=[[float(c) for c in row] for row in C], coupling_window_s=args.window)
