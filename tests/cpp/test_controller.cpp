@@ -730,9 +730,9 @@ TEST(Controller, ShallowCornerDipsRampOverTheDipFloorOfTheirTopSpeed) {
   const EmulationResult rb = Controller(r, r.tool("paint_gun").flange_T_tcp, prof).run(p, kinematic());
   EXPECT_NEAR(crossing_time(ra, 900.0), crossing_time(rb, 900.0), 1e-9);
   prof.dip_ramp_time_per_speed_s = -0.1;
-  EXPECT_THROW(prof.check(), InvalidInputError);
+  EXPECT_CONTAINS(curvetrack::testing::message_of<InvalidInputError>([&] { prof.check(); }), "dip_ramp_time_per_speed_s");
   prof.dip_ramp_time_per_speed_s = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_THROW(prof.check(), InvalidInputError);
+  EXPECT_CONTAINS(curvetrack::testing::message_of<InvalidInputError>([&] { prof.check(); }), "dip_ramp_time_per_speed_s");
 }
 
 TEST(Controller, TangentialComplianceDeflectsOnlyWhereThePathSpeedChanges) {
@@ -773,12 +773,7 @@ TEST(Controller, TangentialComplianceDeflectsOnlyWhereThePathSpeedChanges) {
   EXPECT_LT((bow_curv - bow).cwiseAbs().maxCoeff(), 0.01 * bow.cwiseAbs().maxCoeff());
   // Bad values and inputs are named.
   prof.servo_tangential_compliance_s2 = Vector6d::Constant(-1e-4);
-  try {
-    prof.check();
-    FAIL() << "a negative tangential compliance passed the check";
-  } catch (const InvalidInputError& e) {
-    EXPECT_NE(std::string(e.what()).find("tangential_compliance_s2"), std::string::npos);
-  }
+  EXPECT_CONTAINS(curvetrack::testing::message_of<InvalidInputError>([&] { prof.check(); }), "tangential_compliance_s2");
   ServoResponse sv = ServoResponse::of(deflection_profile(r, 0.0));
   sv.tangential_compliance_s2 = Vector6d::Zero();
   long offset = 0;
@@ -828,12 +823,7 @@ TEST(Controller, SwingInertiaRateAddsTheCoriolisPartOfJ1sTorque) {
   EXPECT_LT((c.q - d.q).cwiseAbs().maxCoeff(), 1e-15);
   // Bad values and inputs are named.
   swing.servo_swing_inertia_radius_mm = -1.0;
-  try {
-    swing.check();
-    FAIL() << "a negative radius passed the check";
-  } catch (const InvalidInputError& e) {
-    EXPECT_NE(std::string(e.what()).find("swing_inertia_radius_mm"), std::string::npos);
-  }
+  EXPECT_CONTAINS(curvetrack::testing::message_of<InvalidInputError>([&] { swing.check(); }), "swing_inertia_radius_mm");
   ServoResponse sv = ServoResponse::of(prof);
   sv.swing_inertia_radius_mm = R;
   long offset = 0;
@@ -955,12 +945,7 @@ TEST(Controller, CouplingWindowGivesTheMatrixTheSlowCurvaturePartOnly) {
   EXPECT_LT((slow.q.bottomRows<1>() - slow.q_reference.bottomRows<1>()).cwiseAbs().maxCoeff(), 1e-6);
   // Out of range: named.
   slow_only.servo_coupling_window_s = -0.1;
-  try {
-    slow_only.check();
-    FAIL() << "a negative coupling window passed the check";
-  } catch (const InvalidInputError& e) {
-    EXPECT_NE(std::string(e.what()).find("coupling_window_s"), std::string::npos);
-  }
+  EXPECT_CONTAINS(curvetrack::testing::message_of<InvalidInputError>([&] { slow_only.check(); }), "coupling_window_s");
 }
 
 TEST(Controller, ArcComplianceBowsCircleInteriorsTowardTheCentreOnly) {
