@@ -361,8 +361,19 @@ bool polish(const Core& c, const Pose& target, Vector6d& q) {
   return pe <= kAcceptPositionMm && re <= kAcceptRotationRad;
 }
 
-// An angle difference brought into [-pi, pi]; wrap_any's remainder only for the joints beyond +-pi.
-inline double turn_difference(double d) { return std::abs(d) <= kPi ? d : wrap_any(d); }
+// An angle difference brought into [-pi, pi].  Within three half-turns one turn off is the same value
+// as wrap_any's remainder (the subtraction is exact there, by Sterbenz's lemma) without its libm call,
+// which the branch comparisons along a path paid on every front/back pair.
+inline double turn_difference(double d) {
+  const double m = std::abs(d);
+  if (m <= kPi) return d;
+  if (m <= 3.0 * kPi) {
+    double r = d > 0 ? d - kTwoPi : d + kTwoPi;
+    if (r <= -kPi) r += kTwoPi;
+    return r;
+  }
+  return wrap_any(d);
+}
 // |a - b| modulo one turn, in [0, pi].
 inline double turn_distance(double a, double b) { return std::abs(turn_difference(a - b)); }
 
