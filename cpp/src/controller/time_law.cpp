@@ -364,19 +364,19 @@ TimeLaw::TimeLaw(const Path& path, const RobotModel& robot, const ControllerProf
       const double f = r.cls < 0 && (to_stop || !profile.brake_only_to_stop) ? profile.brake_time_factor : 1.0;
       // The speed change the ramp is planned for: its own (ramp_by_speed_change), or 0 -> the
       // programmed speed of each node's move.
+      const double v_top = std::max(r.vt, std::max(r.va, r.vb));
       double a_run = 0.0;
       for (int k = r.c; k < r.e; ++k) {
         std::vector<double>& dst = r.cls > 0 ? acc : dec;
         const int i = cell_node[k];
         const double plan_dv = profile.ramp_by_speed_change
-                                   ? std::max(r.vt - v_lo, kMinPlannedChange * std::max(r.vt, std::max(r.va, r.vb)))
+                                   ? std::max(r.vt - v_lo, kMinPlannedChange * v_top)
                                    : std::max(sem[i]->tcp_speed_mm_s, 1e-3);
         const double T_plan = ramp_duration(profile, plan_dv, false) + (from_rest ? profile.rest_ramp_extra_s : 0.0);
         double a_new = std::min(plan_dv / (T_plan * f), profile.max_mean_acceleration_mm_s2 / f);
         if (profile.ramp_by_speed_change && profile.dip_ramp_time_per_speed_s > 0 && !from_rest && !to_stop) {
           // A ramp between moving speeds (a corner dip) lasts at least dip_ramp_time_per_speed_s x its
           // top speed, however shallow it is.
-          const double v_top = std::max(r.vt, std::max(r.va, r.vb));
           const double dv = std::max(r.vt - v_lo, kMinDipChange * v_top);
           a_new = std::min(a_new, dv / (profile.dip_ramp_time_per_speed_s * (v_top / 1000.0) * f));
         }
