@@ -8,6 +8,8 @@
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --corner-turn-only [--turn-grid 260,300,340] [--turn-exponents 0.2,0.3,0.4] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --swing-only [--swing-grid 0,1800,2090,2400] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --dip-only [--dip-grid 0,0.07,0.08,0.09,0.1] [--write]
+    python tools/calibrate_abb_profile.py --data ../shared/rsdata --stop-only [--brake-grid 1.10,1.15,1.273] [--ramp-joint-grid 0,1.3,1.4,1.5] [--write]
+    python tools/calibrate_abb_profile.py --data ../shared/rsdata --tangential-scale-only [--scale-grid 0.97,0.98,0.99,1] [--write]
 
 Every step takes --jobs N: worker processes that emulate the runs of each evaluation.
 Only the recordings in --data are used (the shared RobotStudio logs, ../shared/rsdata).  Steps:
@@ -50,6 +52,14 @@ Only the recordings in --data are used (the shared RobotStudio logs, ../shared/r
 10. (--dip-only, on the profile as it is) the floor on the duration of ramps between moving speeds,
     time_law.dip_ramp_time_per_speed_s (s per m/s of the ramp's top speed): a scan of --dip-grid on
     the whole objective (it moves the cycle times), all runs at v300..vmax.
+11. (--stop-only, on the profile as it is) time_law.brake_time_factor x time_law.ramp_joint_acceleration_scale
+    (ramps keep every joint's path-acceleration part within that multiple of the acceleration limits,
+    so that joint-loaded stops take longer than the speed-change law alone): a grid of --brake-grid x
+    --ramp-joint-grid on the whole objective, all runs at v300..vmax.
+12. (--tangential-scale-only, on the profile as it is) a common scale of servo.tangential_compliance_s2
+    (after a change of the ramps, e.g. step 11): a scan of --scale-grid on the whole objective with the
+    (v300, v500) max-error term counted only above its 0.1 mm target (10 x the excess / 0.1 mm), so that
+    the scan trades the path mismatch against that prediction only where the target is at stake.
 The net delay (0.022 s) does not change any metric measured from the motion start and is not fitted.
 Prints the fitted values (and with --write updates the yaml in place).  Needs the staged curvetrack
 package on PYTHONPATH and bench/fidelity.py (imported from the repository).
@@ -223,7 +233,10 @@ def run_groups(ctxs, runs) -> dict:
     return groups
 
 
-def score(groups: dict, cycle_time: bool = True) -> float:
+def score(groups: dict, cycle_time: bool = True, max_error_to_target: bool = False) -> float:
+    """The objective: per speed group median mean path mismatch / target + median cycle-time error / 1 %
+    + at v300 / v500 median |max error emulated - recorded| / 0.1 mm (with max_error_to_target: 10 x its
+    excess over 0.1 mm / 0.1 mm, nothing below the target)."""
     f = 0.0
     for sp, rr in groups.items():
         target = 0.05 if sp in ("v300", "v500") else 0.15
@@ -231,7 +244,8 @@ def score(groups: dict, cycle_time: bool = True) -> float:
         if cycle_time:
             f += np.median([r["cyc"] for r in rr]) / 0.01
         if sp in ("v300", "v500"):
-            f += np.median([abs(r["err_emu"] - r["err_rec"]) for r in rr]) / 0.1
+            d = np.median([abs(r["err_emu"] - r["err_rec"]) for r in rr]) / 0.1
+            f += 10.0 * max(0.0, d - 1.0) if max_error_to_target else d
     return f
 
 
@@ -328,7 +342,7 @@ def servo_split_fit(ctxs, evals: int, start: np.ndarray | None = None) -> dict:
                 tangential_compliance_s2=[float(v) for v in t0 * np.exp(res.x[6:])])
 
 
-def profile_scan(ctxs, settings: list[dict], cycle_time: bool) -> dict:
+def profile_scan(ctxs, settings: list[dict], cycle_time: bool, max_error_to_target: bool = False) -> dict:
     """Emulates all runs at v300..vmax with each of `settings` (profile attribute -> value) and returns
     the best one by the objective (with or without its cycle-time terms)."""
     runs = [(ctx, row) for ctx in ctxs for row in F.read_index(ctx.dir) if row["speed"] in ("v300", "v500", "v1000", "v1500", "vmax")]
@@ -339,9 +353,10 @@ def profile_scan(ctxs, settings: list[dict], cycle_time: bool) -> dict:
                 setattr(ctx.profile, attr, value)
             ctx.controller = core.Controller(ctx.robot, ctx.tool, ctx.profile)
         groups = run_groups(ctxs, runs)
-        f = score(groups, cycle_time=cycle_time)
+        f = score(groups, cycle_time=cycle_time, max_error_to_target=max_error_to_target)
         meds = "  ".join(f"{sp} {np.median([r['mm_mean'] for r in rr]):.4f}" for sp, rr in sorted(groups.items(), key=lambda g: F.speed_key(g[0])))
-        label = ", ".join(f"{a} {v:.4g}" for a, v in setting.items())
+        label = ", ".join(f"{a} {v:.4g}" if np.ndim(v) == 0 else f"{a} [{', '.join(f'{x:.4g}' for x in v)}]"
+                          for a, v in setting.items())
         print(f"{label}: objective {f:.3f}  (median mean mismatch {meds})", flush=True)
         if best is None or f < best[0]:
             best = (f, setting)
@@ -352,6 +367,20 @@ def scalar_scan(ctxs, attr: str, key: str, grid, cycle_time: bool) -> dict:
     """Steps 7, 9, 10: the best of `grid` for one profile attribute, as the yaml key it is written to."""
     best = profile_scan(ctxs, [{attr: v} for v in grid], cycle_time=cycle_time)
     return {key: float(best[attr])}
+
+
+def stop_scan(ctxs, brake_factors, ramp_joint_scales) -> dict:
+    settings = [{"brake_time_factor": b, "ramp_joint_acceleration_scale": k} for b in brake_factors for k in ramp_joint_scales]
+    best = profile_scan(ctxs, settings, cycle_time=True)
+    return dict(brake_time_factor=float(best["brake_time_factor"]),
+                ramp_joint_acceleration_scale=float(best["ramp_joint_acceleration_scale"]))
+
+
+def tangential_scale_scan(ctxs, scales) -> dict:
+    base = np.asarray(ctxs[0].profile.servo_tangential_compliance_s2, dtype=float)
+    settings = [{"servo_tangential_compliance_s2": base * k} for k in scales]
+    best = profile_scan(ctxs, settings, cycle_time=True, max_error_to_target=True)
+    return dict(tangential_compliance_s2=[float(v) for v in best["servo_tangential_compliance_s2"]])
 
 
 def corner_turn_scan(ctxs, budgets, exponents) -> dict:
@@ -408,6 +437,11 @@ def main() -> int:
     ap.add_argument("--swing-grid", default="0,1800,2090,2400", help="step 9: J1 inertia-rate radii to scan (mm; 0 = off)")
     ap.add_argument("--dip-only", action="store_true", help="only step 10, on the profile as it is")
     ap.add_argument("--dip-grid", default="0,0.07,0.08,0.09,0.1", help="step 10: dip ramp times to scan (s per m/s; 0 = off)")
+    ap.add_argument("--stop-only", action="store_true", help="only step 11, on the profile as it is")
+    ap.add_argument("--brake-grid", default="1.10,1.15,1.273", help="step 11: final-stop brake time factors to scan")
+    ap.add_argument("--ramp-joint-grid", default="0,1.3,1.4,1.5", help="step 11: ramp joint acceleration scales to scan (0 = off)")
+    ap.add_argument("--tangential-scale-only", action="store_true", help="only step 12, on the profile as it is")
+    ap.add_argument("--scale-grid", default="0.97,0.98,0.99,1", help="step 12: scales of the path-acceleration compliances")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes emulating the runs of each evaluation")
     ap.add_argument("--exclude", default="", help="comma-separated case names left out of the fit (to check it on them)")
     args = ap.parse_args()
@@ -426,6 +460,10 @@ def main() -> int:
     elif args.dip_only:
         # The floor moves the cycle times: the whole objective.
         values = scalar_scan(ctxs, "dip_ramp_time_per_speed_s", "dip_ramp_time_per_speed_s", grid(args.dip_grid), cycle_time=True)
+    elif args.stop_only:
+        values = stop_scan(ctxs, grid(args.brake_grid), grid(args.ramp_joint_grid))
+    elif args.tangential_scale_only:
+        values = tangential_scale_scan(ctxs, grid(args.scale_grid))
     elif args.swing_only:
         values = scalar_scan(ctxs, "servo_swing_inertia_radius_mm", "swing_inertia_radius_mm", grid(args.swing_grid), cycle_time=False)
     elif args.servo_matrix_only:

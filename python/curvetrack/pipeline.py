@@ -247,10 +247,10 @@ def _segment_lengths(segment_length_mm: float | Sequence[float]) -> list[float]:
 
 def ramp_runout_mm(robot, tool: str, speed_mm_s: float, margin: float = 1.2) -> float:
     """Run-in / run-out length (mm) the controller needs to reach `speed_mm_s` from rest and to stop from
-    it, by its profile's ramp law (S-shaped: distance = v T / 2, braking brake_time_factor longer), times
-    `margin`."""
+    it, by its profile's ramp law (S-shaped: distance = v T / 2, ramps from rest rest_ramp_extra_s longer,
+    braking brake_time_factor longer), times `margin`."""
     p = Controller(robot, tool).profile
-    ramp_s = p.ramp_time_s + p.ramp_time_per_speed_s * speed_mm_s / 1000.0
+    ramp_s = p.ramp_time_s + p.ramp_time_per_speed_s * speed_mm_s / 1000.0 + p.rest_ramp_extra_s
     return margin * speed_mm_s * ramp_s * max(1.0, p.brake_time_factor) / 2.0
 
 
@@ -305,13 +305,22 @@ def run_job(robot, curve, tool: str = "paint_gun", *, seed: int = 1, generations
     ours = max(forms, key=lambda f: f.speed.speed_mm_s)          # max() keeps the first of equals
     # Run-outs for the speed found: at about 1 m/s the controller needs more than 100 mm to get up to
     # speed and to stop, and the curve's ends then fall into the ramps (FANUC on the blade: 1170 mm/s with
-    # 100 mm, 1280 with 240 mm).  The fastest form is tried once more with run-outs long enough for 10 %
-    # more speed, and kept if it goes faster.
-    if ours.speed.found:
+    # 100 mm, 1280 with 240 mm).  The fastest form is tried again with run-outs long enough for 10 %
+    # more speed, and kept if it goes faster; again from the speed that gives, while the run-outs grow
+    # by more than 10 % (at most three times: the speed found is capped by the run-outs it was given).
+    needed = 1.2 * extension_mm  # run-outs worth a try: 20 % over the job's, then 10 % over the last tried
+    for _ in range(3):
+        if not ours.speed.found:
+            break
         runout = ramp_runout_mm(robot, tool, 1.1 * ours.speed.speed_mm_s)
-        if runout > 1.2 * extension_mm:
-            forms.append(try_form(ours.primitives, ours.segment_length_mm, round(runout)))
-            ours = max(forms, key=lambda f: f.speed.speed_mm_s)
+        if runout <= needed:
+            break
+        forms.append(try_form(ours.primitives, ours.segment_length_mm, round(runout)))
+        needed = 1.1 * runout
+        best = max(forms, key=lambda f: f.speed.speed_mm_s)
+        if best is ours:
+            break
+        ours = best
     theirs = max(forms, key=lambda f: f.baseline_speed.speed_mm_s)
     return JobResult(plan=replace(plan, fit=ours.fit, program=ours.program), speed=ours.speed,
                      baseline_program=theirs.baseline_program, baseline_speed=theirs.baseline_speed,

@@ -12,10 +12,12 @@ time_law:
   # (measured: the dips at corners and the passes through fine points ramp by their own speed change;
   # a peak between two slow points is the first part of the ramp toward the programmed speed, and the
   # braking mirrors it: 16 -> 672 -> 16 mm/s, 0.13 s each way, between the fine points of movelll at
-  # v1000..vmax).  Only the final stop brakes brake_time_factor longer.  Fitted (steps 3-4 of the tool).
+  # v1000..vmax).  Only the final stop brakes brake_time_factor longer.  Fitted (steps 3-4 of the tool);
+  # the brake factor rescanned with the ramps' joint limit (step 11: 1.10 / 1.15 / 1.273 x 1.3 / 1.4 /
+  # 1.5; measured first: the smooth legs' stops are 10-40 % shorter than 1.273 gives).
   ramp_time_s: 0.0362
   ramp_time_per_speed_s: 0.09337
-  brake_time_factor: 1.273
+  brake_time_factor: 1.10
   ramp_by_speed_change: true
   brake_only_to_stop: true
   ramp_truncation: true
@@ -25,6 +27,14 @@ time_law:
   # at v1500 ~0.14 s, at vmax ~0.15 s; scanned on the whole objective (step 10: 0 / 0.07 / 0.08 / 0.09
   # give 16.43 / 15.38 / 15.38 / 16.16).
   dip_ramp_time_per_speed_s: 0.08
+  # Ramps keep every joint's path-acceleration part within this x the acceleration limits (the (q2, q3)
+  # table, without joint_acceleration_scale; sin^2 peak = pi/2 x the mean).  Measured, final stop 95 ->
+  # 5 % of the TCP speed, v500 / v1000 / v1500 / vmax: the 30 deg cases' (J2 loaded beyond its table
+  # value) 0.132 / 0.172 / 0.224 / 0.236 s, the smooth legs' 0.128 / 0.152 / 0.188 / 0.224 s.  Emulated
+  # with the brake factor 1.10 and this limit: 0.136 / 0.172 / 0.228 / 0.240 and 0.136 / 0.172 / 0.208 /
+  # 0.232 s (1.273 without it: 0.144 / 0.184 / 0.220 / 0.236 and 0.152 / 0.196 / 0.232 / 0.244 s).
+  # Step 11 (brake factor 1.10 / 1.15 / 1.273 x this 0 / 1.3 / 1.4 / 1.5).
+  ramp_joint_acceleration_scale: 1.4
   max_mean_acceleration_mm_s2: 8100.0  # measured on the vmax ramps: peak 12.7 m/s^2 = pi/2 x 8.1
   max_normal_acceleration_mm_s2: 25170  # fitted (step 3); measured first: ~750 mm/s through a 30 deg z10 corner (radius ~28 mm), 20 m/s^2
   fine_pass_speed_fraction: 0.0        # measured: intermediate fine points passed at ~16 mm/s, no dwell
@@ -54,7 +64,9 @@ servo:
   # filter (natural frequency, damping) from step 3; the delay does not change the metrics.
   model: deflection
   compliance_s2: [0.0003882, 0.0003283, 0.0002005, 0.0001224, 0.0001588, 0.0005681]
-  tangential_compliance_s2: [0.0005216, 0.0003601, 0.0001682, 7.519e-05, 7.492e-05, 0.0003813]
+  # x 0.98 of step 5's fit since the shorter stops (step 12: 0.97 / 0.98 / 0.99 / 1.0, the max-error
+  # prediction held to its 0.1 mm target).
+  tangential_compliance_s2: [0.0005112, 0.0003529, 0.0001648, 7.369e-05, 7.342e-05, 0.0003737]
   natural_frequency_rad_s: [164.3, 164.3, 164.3, 164.3, 164.3, 164.3]
   damping: 1.16
   delay_s: 0.022
@@ -78,5 +90,8 @@ fitted: >-
   v300..vmax, 199 runs); the compliance split in curvature and path-acceleration parts by Nelder-Mead
   on its servo terms (--servo-split-only, same runs); the arc term by a scan on the median path
   mismatch (--arc-only, 2026-12-21); J1's inertia-rate radius by a scan on the same medians
-  (2026-12-22).  Geometry constants (start_factor, linear_weight,
+  (2026-12-22); the dip floor by a scan of the whole objective (--dip-only, 2026-12-22); the brake
+  factor with the ramps' joint limit by a grid on the whole objective (--stop-only, 2026-12-22) and
+  then a common scale of the path-acceleration compliances by a scan with the max-error prediction
+  held to its target (--tangential-scale-only, 2026-12-22).  Geometry constants (start_factor, linear_weight,
   corner_min_time_s, the corner turn budget, acceleration caps) measured on the logs (rsdata README and docs/emulator_model.md).

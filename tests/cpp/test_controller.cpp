@@ -735,6 +735,54 @@ TEST(Controller, ShallowCornerDipsRampOverTheDipFloorOfTheirTopSpeed) {
   EXPECT_CONTAINS(curvetrack::testing::message_of<InvalidInputError>([&] { prof.check(); }), "dip_ramp_time_per_speed_s");
 }
 
+TEST(Controller, RampJointLimitLengthensRampsThatLoadAJointBeyondIt) {
+  // A 900 mm MoveL at v1500, kinematic: every ramp's path-acceleration part |q'_j| s'' stays within
+  // ramp_joint_acceleration_scale x the joint's acceleration limit, the ramps keep their S shape and
+  // last longer; a scale that never binds changes nothing.
+  const RobotModel r = abb();
+  ControllerProfile prof = ControllerProfile::for_robot(r);
+  prof.log_clock_factor = 1.0;
+  const Program p = line_program(r, home(), {{0, 900, 0}}, abb_speed("v1500"), abb_zone("fine"));
+  auto run = [&](const ControllerProfile& pr) { return Controller(r, r.tool("paint_gun").flange_T_tcp, pr).run(p, kinematic()); };
+  // Peak over the run of max_j |q'_j s''| / alpha_j(q), from the samples (q' s' = dq/dt).
+  auto peak_load = [&](const EmulationResult& res) {
+    const Eigen::Index n = res.q.rows();
+    const double dt = res.sample_period_s;
+    double peak = 0.0;
+    for (Eigen::Index k = 1; k + 1 < n; ++k) {
+      const double v = res.tcp_speed_mm_s[k];
+      if (v < 50.0) continue;  // q' = q_dot / v is noisy near rest, where the load is small anyway
+      const double sdd = (res.tcp_speed_mm_s[k + 1] - res.tcp_speed_mm_s[k - 1]) / (2.0 * dt);
+      const Vector6d qd = (res.q.row(k + 1) - res.q.row(k - 1)).transpose() / (2.0 * dt);
+      const Vector6d alpha = r.acceleration_limits().at(res.q.row(k).transpose());
+      for (int j = 0; j < 6; ++j) peak = std::max(peak, std::abs(qd[j] / v * sdd) / alpha[j]);
+    }
+    return peak;
+  };
+  ControllerProfile off = prof;
+  off.ramp_joint_acceleration_scale = 0.0;
+  const EmulationResult free_run = run(off);
+  const double free_load = peak_load(free_run);
+  ASSERT_GT(free_load, 0.5);
+  prof.ramp_joint_acceleration_scale = 0.5 * free_load;
+  const EmulationResult held = run(prof);
+  EXPECT_LT(peak_load(held), 1.03 * prof.ramp_joint_acceleration_scale);
+  EXPECT_GT(peak_load(held), 0.85 * prof.ramp_joint_acceleration_scale);  // it binds, at the sin^2 peak
+  // Half the acceleration: both ramps take about twice as long, the plateau speed is the same.
+  const double t_free = free_run.t.back(), t_held = held.t.back();
+  EXPECT_GT(t_held, t_free + 0.15);
+  EXPECT_NEAR(*std::max_element(held.tcp_speed_mm_s.begin(), held.tcp_speed_mm_s.end()),
+              *std::max_element(free_run.tcp_speed_mm_s.begin(), free_run.tcp_speed_mm_s.end()), 1.0);
+  prof.ramp_joint_acceleration_scale = 100.0;
+  const EmulationResult loose = run(prof);
+  ASSERT_EQ(loose.q.rows(), free_run.q.rows());
+  EXPECT_EQ((loose.q - free_run.q).cwiseAbs().maxCoeff(), 0.0);
+  prof.ramp_joint_acceleration_scale = -1.0;
+  EXPECT_CONTAINS(curvetrack::testing::message_of<InvalidInputError>([&] { prof.check(); }), "ramp_joint_acceleration_scale");
+  prof.ramp_joint_acceleration_scale = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_CONTAINS(curvetrack::testing::message_of<InvalidInputError>([&] { prof.check(); }), "ramp_joint_acceleration_scale");
+}
+
 TEST(Controller, TangentialComplianceDeflectsOnlyWhereThePathSpeedChanges) {
   const RobotModel r = abb();
   ControllerProfile prof = deflection_profile(r, 0.0);  // unfiltered: the deflection is C a sample by sample

@@ -123,7 +123,7 @@ def test_bad_options_are_named(abb, curve1_baseline):
 def test_ramp_runout_follows_the_profile_and_the_job_retries_its_fastest_form(abb, monkeypatch):
     p = ct._core.Controller(abb, "paint_gun").profile
     v = 1500.0
-    ramp = p.ramp_time_s + p.ramp_time_per_speed_s * 1.5
+    ramp = p.ramp_time_s + p.ramp_time_per_speed_s * 1.5 + p.rest_ramp_extra_s  # both ends are ramps from / to rest
     assert pipeline.ramp_runout_mm(abb, "paint_gun", v, margin=1.0) == pytest.approx(v * ramp * max(1.0, p.brake_time_factor) / 2)
     assert pipeline.ramp_runout_mm(abb, "paint_gun", 2 * v) > 2 * pipeline.ramp_runout_mm(abb, "paint_gun", v)
     # When the ramps need more than the job's run-outs (here: a stand-in asking 60 mm at any speed, as
@@ -138,9 +138,11 @@ def test_ramp_runout_follows_the_profile_and_the_job_retries_its_fastest_form(ab
     monkeypatch.setattr(pipeline, "ramp_runout_mm", ramp_stand_in)
     job = pipeline.run_job(abb, ct.builtin_curve("curve1", points=3000), generations=3, primitives="movel",
                            segment_length_mm=10.0, extension_mm=20.0, tolerance_mm_s=25.0)
-    assert len(job.forms) == 2
+    assert len(job.forms) == 2  # 60 mm again is not 10 % more than the 60 mm just tried: no third try
     first, retry = job.forms
-    assert asked == [pytest.approx(1.1 * first.speed.speed_mm_s)]
+    assert asked[0] == pytest.approx(1.1 * first.speed.speed_mm_s)
+    # Asked again only if the retry went faster, from the retry's speed.
+    assert asked[1:] == ([pytest.approx(1.1 * retry.speed.speed_mm_s)] if retry.speed.speed_mm_s > first.speed.speed_mm_s else [])
     assert first.runout_mm is None and retry.runout_mm == 60 and "60 mm run-outs" in retry.label
     assert retry.segment_length_mm == first.segment_length_mm
     # The retried program's first and last moves carry the longer run-outs.
@@ -148,6 +150,31 @@ def test_ramp_runout_follows_the_profile_and_the_job_retries_its_fastest_form(ab
     assert b[-1] - a[-1] == pytest.approx(40.0, abs=0.5) and b[1] - a[1] == pytest.approx(40.0, abs=0.5)
     assert job.speed.speed_mm_s == max(first.speed.speed_mm_s, retry.speed.speed_mm_s)
     assert job.baseline_speed.speed_mm_s == max(first.baseline_speed.speed_mm_s, retry.baseline_speed.speed_mm_s)
+
+
+def test_job_lengthens_the_run_outs_while_the_speed_they_allow_keeps_rising(abb, monkeypatch):
+    # A speed found with given run-outs is capped by them: the job retries with run-outs for the new
+    # speed while that goes faster and the run-outs grow by more than 10 %, at most three times.
+    asked = []
+
+    def ramp_stand_in(robot, tool, speed_mm_s, margin=1.2):
+        asked.append(speed_mm_s)
+        return 100.0 * (speed_mm_s / 500.0) ** 2  # grows like a ramp's length, v T(v) / 2
+
+    monkeypatch.setattr(pipeline, "ramp_runout_mm", ramp_stand_in)
+    job = pipeline.run_job(abb, ct.builtin_curve("curve1", points=3000), generations=3, primitives="movel",
+                           segment_length_mm=10.0, extension_mm=20.0, tolerance_mm_s=25.0)
+    first, retries = job.forms[0], job.forms[1:]
+    assert 2 <= len(retries) <= 3  # here: 131 mm, faster, then 158 mm for that speed
+    assert [r.runout_mm for r in retries] == [round(100.0 * (v / 500.0) ** 2) for v in asked[:len(retries)]]
+    assert all(r.segment_length_mm == first.segment_length_mm for r in retries)
+    speeds = [f.speed.speed_mm_s for f in job.forms]
+    for k in range(1, len(retries)):
+        # Retry k + 1 only after retry k went faster than every form before it, with run-outs more than
+        # 10 % longer (to the mm they are rounded to).
+        assert speeds[k] > max(speeds[:k])
+        assert retries[k].runout_mm > 1.1 * retries[k - 1].runout_mm - 1
+    assert job.speed.speed_mm_s == max(speeds)
 
 
 def test_speed_search_meets_the_spec_it_is_given(abb, curve1_baseline):

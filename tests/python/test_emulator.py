@@ -4,6 +4,7 @@ layout (two recorded runs copied from ../shared/rsdata)."""
 from __future__ import annotations
 
 import csv
+import importlib.util
 import shutil
 import subprocess
 import sys
@@ -288,6 +289,21 @@ def _shipped_and_changed(fid, case_dir, **profile_changes):
     return shipped, fid.CaseContext(case_dir, prof), {r["file"]: r for r in fid.read_index(case_dir)}
 
 
+def _assert_the_shipped_term_helps(case_dir, runs, *, mismatch_below, cycle_gain, cycle_max, **term_off):
+    """On `runs` of the case, the shipped profile against the same with `term_off` (a term switched off):
+    mean path mismatch below `mismatch_below` x the term-less one, cycle-time error lower by `cycle_gain`
+    and below `cycle_max(run)`."""
+    fid = _fidelity_module()
+    shipped, without, rows = _shipped_and_changed(fid, case_dir, **term_off)
+    for name, value in term_off.items():
+        assert getattr(shipped.profile, name) != value, name  # the term is on in the shipped profile
+    for run in runs:
+        a, b = fid.evaluate_run(shipped, rows[run]), fid.evaluate_run(without, rows[run])
+        assert a["mm_mean"] < mismatch_below * b["mm_mean"], (run, a["mm_mean"], b["mm_mean"])
+        assert a["cyc"] < b["cyc"] - cycle_gain, (run, a["cyc"], b["cyc"])
+        assert a["cyc"] < cycle_max(run), (run, a["cyc"])
+
+
 def test_corner_turn_budget_reproduces_the_recorded_30_degree_corners(shared):
     # The recorded 30-degree corners dip by zone alone (v ~ zone^0.3, the same at v1500 and vmax); without
     # the turn budget the joint-acceleration limit lets the emulator through them too fast: its cycle
@@ -307,15 +323,43 @@ def test_dip_ramp_floor_gives_the_recorded_corner_dips_their_width(shared):
     # The recorded 30-degree corner dips ramp for ~0.1 s per m/s of plateau speed each way however
     # shallow they are (12 % at v1000 z20).  Planned by their speed change alone they brake in
     # 0.02-0.05 s: the emulated path then swings into the corner harder than the recorded one (25-40 %
-    # more mean mismatch on these runs) and the cycle time is off by 1.3-3 % instead of < 1 %.
+    # more mean mismatch on these runs) and the cycle time is off by 1.3-2.2 % instead of < 1 % (at
+    # v1000 1.3-1.6 % with the floor: these runs' final stop is 20 ms shorter than recorded since step 11).
+    _assert_the_shipped_term_helps(shared / "rsdata" / "movel_30_car", ("v1000_z10.csv", "v1000_z20.csv", "v1500_z50.csv", "vmax_z50.csv"),
+                                   mismatch_below=0.85, cycle_gain=0.003,
+                                   cycle_max=lambda run: 0.017 if run.startswith("v1000") else 0.01,
+                                   dip_ramp_time_per_speed_s=0.0)
+
+
+def test_ramp_joint_limit_gives_the_30_degree_stops_their_recorded_length(shared):
+    # The final stop of the 30-degree cases loads J2 beyond its table value; the logs take ~0.24 s for
+    # it at v1500 and vmax, where the speed-change law alone brakes in ~0.19 s.  With the ramps' joint
+    # limit the emulated stop is as long as the recorded one: these runs' mean path mismatch drops by
+    # 23-32 % and their cycle-time error from 2.7-6.3 % to under 2 %.  The smooth legs, which load no
+    # joint that much, do not move.
+    _assert_the_shipped_term_helps(shared / "rsdata" / "movel_30_car", ("v1500_z10.csv", "v1500_z100.csv", "vmax_z10.csv", "vmax_fine.csv"),
+                                   mismatch_below=0.8, cycle_gain=0.01, cycle_max=lambda run: 0.02,
+                                   ramp_joint_acceleration_scale=0.0)
     fid = _fidelity_module()
-    shipped, without, rows = _shipped_and_changed(fid, shared / "rsdata" / "movel_30_car", dip_ramp_time_per_speed_s=0.0)
-    assert shipped.profile.dip_ramp_time_per_speed_s > 0
-    for run in ("v1000_z10.csv", "v1000_z20.csv", "v1500_z50.csv", "vmax_z50.csv"):
+    shipped, without, rows = _shipped_and_changed(fid, shared / "rsdata" / "movel_smooth", ramp_joint_acceleration_scale=0.0)
+    for run in ("v1000_z10.csv", "vmax_z10.csv"):
         a, b = fid.evaluate_run(shipped, rows[run]), fid.evaluate_run(without, rows[run])
-        assert a["mm_mean"] < 0.85 * b["mm_mean"], (run, a["mm_mean"], b["mm_mean"])
-        assert a["cyc"] < b["cyc"] - 0.003, (run, a["cyc"], b["cyc"])
-        assert a["cyc"] < 0.01, (run, a["cyc"])
+        assert a["T_emu"] == b["T_emu"] and a["mm_mean"] == b["mm_mean"], run
+
+
+def test_calibration_score_counts_the_max_error_only_above_its_target_when_asked():
+    # Step 12 trades path mismatch against the max-error prediction only where its 0.1 mm target is at
+    # stake; the other steps weigh the prediction linearly.
+    spec = importlib.util.spec_from_file_location("calibrate_abb_profile", REPO / "tools" / "calibrate_abb_profile.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    def groups(d_err):
+        return {"v500": [dict(mm_mean=0.05, cyc=0.01, err_emu=1.0 + d_err, err_rec=1.0)],
+                "v1000": [dict(mm_mean=0.15, cyc=0.02, err_emu=3.0, err_rec=1.0)]}  # no max-error term above v500
+    assert tool.score(groups(0.05)) == pytest.approx(1 + 1 + 0.5 + 1 + 2)
+    assert tool.score(groups(0.05), max_error_to_target=True) == pytest.approx(1 + 1 + 0 + 1 + 2)
+    assert tool.score(groups(0.15), max_error_to_target=True) == pytest.approx(1 + 1 + 5 + 1 + 2)
+    assert tool.score(groups(0.15), cycle_time=False) == pytest.approx(1 + 1.5 + 1)
 
 
 def test_j1_inertia_rate_brings_the_reaching_legs_onto_the_recordings(shared):

@@ -197,11 +197,22 @@ TimeLaw::TimeLaw(const Path& path, const RobotModel& robot, const ControllerProf
 
   // 3. Ramp accelerations per node, from the programmed speed of the node's move: a ramp 0 -> v_prog
   // takes T(v_prog), and the mean acceleration is capped (vmax: the ramp lasts v_reached / cap).
+  // With ramp_joint_acceleration_scale, a sin^2 ramp's mean acceleration keeps its peak (pi/2 x the
+  // mean) of every joint's path-acceleration part |q'_j| a within the scaled limits.
+  std::vector<double> ramp_acc_cap(N, kInf);
+  if (profile.ramp_joint_acceleration_scale > 0) {
+    const double k = 2.0 / M_PI * profile.ramp_joint_acceleration_scale / profile.joint_acceleration_scale;
+    for (int i = 0; i < N; ++i)
+      for (int j = 0; j < 6; ++j)
+        if (std::abs(d1[i][j]) >= 1e-12 && alpha_n[i][j] > 0)
+          ramp_acc_cap[i] = std::min(ramp_acc_cap[i], k * alpha_n[i][j] / std::abs(d1[i][j]));
+  }
   std::vector<double> acc(N), dec(N);
   for (int i = 0; i < N; ++i) {
     const double v = std::max(sem[i]->tcp_speed_mm_s, 1e-3);
-    acc[i] = std::min(v / ramp_duration(profile, v, false), profile.max_mean_acceleration_mm_s2);
-    dec[i] = std::min(v / ramp_duration(profile, v, true), profile.max_mean_acceleration_mm_s2 / profile.brake_time_factor);
+    acc[i] = std::min({v / ramp_duration(profile, v, false), profile.max_mean_acceleration_mm_s2, ramp_acc_cap[i]});
+    dec[i] = std::min({v / ramp_duration(profile, v, true), profile.max_mean_acceleration_mm_s2 / profile.brake_time_factor,
+                       ramp_acc_cap[i]});
   }
 
   // Joint acceleration bounds on the path acceleration a at speed^2 v2 (|q'' v2 + q' a| <= alpha):
@@ -366,6 +377,9 @@ TimeLaw::TimeLaw(const Path& path, const RobotModel& robot, const ControllerProf
       // programmed speed of each node's move.
       const double v_top = std::max(r.vt, std::max(r.va, r.vb));
       double a_run = 0.0;
+      // The ramp's joint acceleration capability over the nodes it covers (both ends of its cells).
+      double a_joint = kInf;
+      for (int i = cell_node[r.c]; i <= std::min(cell_node[r.e - 1] + 1, N - 1); ++i) a_joint = std::min(a_joint, ramp_acc_cap[i]);
       for (int k = r.c; k < r.e; ++k) {
         std::vector<double>& dst = r.cls > 0 ? acc : dec;
         const int i = cell_node[k];
@@ -380,6 +394,7 @@ TimeLaw::TimeLaw(const Path& path, const RobotModel& robot, const ControllerProf
           const double dv = std::max(r.vt - v_lo, kMinDipChange * v_top);
           a_new = std::min(a_new, dv / (profile.dip_ramp_time_per_speed_s * (v_top / 1000.0) * f));
         }
+        a_new = std::min(a_new, a_joint);
         change = std::max(change, std::abs(dst[i] - a_new) / a_new);
         dst[i] = a_new;
         a_run = a_new;

@@ -61,6 +61,15 @@ struct ControllerProfile {
   /// no such floor.  ABB logs: a 30 deg corner dip of 12 % or 27 % at v1000 takes ~0.1 s each way,
   /// as long as one of 50 % at v1500 takes ~0.14 s.
   double dip_ramp_time_per_speed_s = 0.0;
+  /// Joint acceleration capability of a ramp (start, stop, corner dip, fine pass) as a multiple of the
+  /// robot's acceleration limits (the (q2, q3) table for J1-J3), without joint_acceleration_scale; 0 =
+  /// no such limit.  A ramp's mean path acceleration a is at most 2/pi x min over its nodes and joints
+  /// of this x alpha_j / |dq_j/ds|, so that the sin^2 peak (pi/2 x the mean) of the path-acceleration
+  /// part q' a stays within it; the ramp keeps its sin^2 shape and gets longer.  The curvature part
+  /// (corners) keeps the joint_acceleration_scale limits.  ABB logs: the final stops of the 30 deg
+  /// cases take the same time at v1000..vmax as the speed-change law gives for v1000, while the
+  /// smooth legs stop 10-40 % sooner (see docs/emulator_model.md).
+  double ramp_joint_acceleration_scale = 0.0;
   /// Cap on the mean tangential acceleration of a ramp (mm/s^2); the sin^2 peak is pi/2 times this.
   double max_mean_acceleration_mm_s2 = 8100.0;
   /// Cap on the TCP normal (centripetal) acceleration in corner paths (mm/s^2): gives the corner
