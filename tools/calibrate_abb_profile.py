@@ -10,6 +10,7 @@
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --dip-only [--dip-grid 0,0.07,0.08,0.09,0.1] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --stop-only [--brake-grid 1.10,1.15,1.273] [--ramp-joint-grid 0,1.3,1.4,1.5] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --tangential-scale-only [--scale-grid 0.97,0.98,0.99,1] [--write]
+    python tools/calibrate_abb_profile.py --data ../shared/rsdata --arc-exponent-only [--exponent-grid 1,1.25,1.5,1.75,2] [--write]
 
 Every step takes --jobs N: worker processes that emulate the runs of each evaluation.
 Only the recordings in --data are used (the shared RobotStudio logs, ../shared/rsdata).  Steps:
@@ -60,6 +61,9 @@ Only the recordings in --data are used (the shared RobotStudio logs, ../shared/r
     (after a change of the ramps, e.g. step 11): a scan of --scale-grid on the whole objective with the
     (v300, v500) max-error term counted only above its 0.1 mm target (10 x the excess / 0.1 mm), so that
     the scan trades the path mismatch against that prediction only where the target is at stake.
+13. (--arc-exponent-only, on the profile as it is) servo.arc_speed_exponent (the arc term grows as
+    v^g, equal to the v^2 law at 1000 mm/s): a scan of --exponent-grid on the servo terms of the
+    objective (as in step 7), all runs at v300..vmax.
 The net delay (0.022 s) does not change any metric measured from the motion start and is not fitted.
 Prints the fitted values (and with --write updates the yaml in place).  Needs the staged curvetrack
 package on PYTHONPATH and bench/fidelity.py (imported from the repository).
@@ -442,6 +446,8 @@ def main() -> int:
     ap.add_argument("--ramp-joint-grid", default="0,1.3,1.4,1.5", help="step 11: ramp joint acceleration scales to scan (0 = off)")
     ap.add_argument("--tangential-scale-only", action="store_true", help="only step 12, on the profile as it is")
     ap.add_argument("--scale-grid", default="0.97,0.98,0.99,1", help="step 12: scales of the path-acceleration compliances")
+    ap.add_argument("--arc-exponent-only", action="store_true", help="only step 13, on the profile as it is")
+    ap.add_argument("--exponent-grid", default="1,1.25,1.5,1.75,2", help="step 13: arc speed exponents to scan")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes emulating the runs of each evaluation")
     ap.add_argument("--exclude", default="", help="comma-separated case names left out of the fit (to check it on them)")
     args = ap.parse_args()
@@ -460,6 +466,8 @@ def main() -> int:
     elif args.dip_only:
         # The floor moves the cycle times: the whole objective.
         values = scalar_scan(ctxs, "dip_ramp_time_per_speed_s", "dip_ramp_time_per_speed_s", grid(args.dip_grid), cycle_time=True)
+    elif args.arc_exponent_only:
+        values = scalar_scan(ctxs, "servo_arc_speed_exponent", "arc_speed_exponent", grid(args.exponent_grid), cycle_time=False)
     elif args.stop_only:
         values = stop_scan(ctxs, grid(args.brake_grid), grid(args.ramp_joint_grid))
     elif args.tangential_scale_only:

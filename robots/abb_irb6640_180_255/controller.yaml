@@ -74,6 +74,10 @@ servo:
   # recorded arcs bow 1.6-1.9x more than the joint-space model; corners and lines do not): a scan of
   # 0 / 8e-5 / 1e-4 / 1.2e-4 s^2 on the median path mismatch of all runs (step 7).
   arc_compliance_s2: 1.0e-4
+  # ... grown as v^1.25 instead of v^2 (the same at 1000 mm/s): the arcs' bow beyond the per-joint
+  # model grows about linearly with the speed (movec_30_car 0.044 / 0.098 / 0.196 / 0.288 mm at v300 /
+  # v500 / v1000 / v1500), the lines' plateaus keep to v^2.  Step 13: 1.0 / 1.25 / 1.5 / 1.75 / 2.0.
+  arc_speed_exponent: 1.25
   # J1's inertia grows with the square of the wrist centre's distance r from its axis: its torque
   # d/dt(I1 q1') has the part I1' q1', added to J1's curvature-part acceleration as 2 r r' q1' / R^2.
   # R = 1618 mm (median r over the runs) / sqrt(0.6), 0.6 from a scan of the term's weight applied to

@@ -996,16 +996,15 @@ TEST(Controller, CouplingWindowGivesTheMatrixTheSlowCurvaturePartOnly) {
   EXPECT_CONTAINS(curvetrack::testing::message_of<InvalidInputError>([&] { slow_only.check(); }), "coupling_window_s");
 }
 
-TEST(Controller, ArcComplianceBowsCircleInteriorsTowardTheCentreOnly) {
-  // One MoveC (radius 150 mm) between two MoveL at v1000, with and without the arc term: mid-arc the
-  // TCP moves toward the centre by K v^2 / R; the lines before and after the arc do not move.
-  const RobotModel r = abb();
+namespace {
+// One MoveC (radius 150 mm) between two MoveL at `speed`, run with `base` and `with`: the shift of the
+// TCP toward the centre mid-arc and the speed there, and the largest shift on the lines.
+struct ArcShift {
+  double mid_shift = 0.0, mid_speed = 0.0, line_shift = 0.0;
+  bool same_timing = false;
+};
+ArcShift arc_shift(const RobotModel& r, const ControllerProfile& base, const ControllerProfile& with, const char* speed) {
   Kinematics kin(r, "paint_gun");
-  ControllerProfile base = ControllerProfile::for_robot(r);
-  base.servo_arc_compliance_s2 = 0.0;
-  ControllerProfile with = base;
-  const double K = 2e-4;
-  with.servo_arc_compliance_s2 = K;
   const Controller c0(r, r.tool("paint_gun").flange_T_tcp, base), c1(r, r.tool("paint_gun").flange_T_tcp, with);
   const Pose T0 = kin.fk(home());
   Program p;
@@ -1015,35 +1014,77 @@ TEST(Controller, ArcComplianceBowsCircleInteriorsTowardTheCentreOnly) {
   const Pose a = shifted(T0, {0, 200, 0});
   const Pose via = shifted(a, {0, 150, 150}), b = shifted(a, {0, 300, 0});
   const Pose e = shifted(b, {0, 200, 0});
-  p.primitives.push_back(Primitive::move_l(Target::from_pose(a), abb_speed("v1000"), abb_zone("z10")));
-  p.primitives.push_back(Primitive::move_c(Target::from_pose(via), Target::from_pose(b), abb_speed("v1000"), abb_zone("z10")));
-  p.primitives.push_back(Primitive::move_l(Target::from_pose(e), abb_speed("v1000"), abb_zone("fine")));
+  p.primitives.push_back(Primitive::move_l(Target::from_pose(a), abb_speed(speed), abb_zone("z10")));
+  p.primitives.push_back(Primitive::move_c(Target::from_pose(via), Target::from_pose(b), abb_speed(speed), abb_zone("z10")));
+  p.primitives.push_back(Primitive::move_l(Target::from_pose(e), abb_speed(speed), abb_zone("fine")));
   EmulationOptions o;
   o.tcp = true;
   const EmulationResult r0 = c0.run(p, o), r1 = c1.run(p, o);
-  ASSERT_EQ(r0.t.size(), r1.t.size());  // the timing is the reference's: unchanged
+  ArcShift out;
+  out.same_timing = r0.t.size() == r1.t.size();
+  if (!out.same_timing) return out;
   const Eigen::Vector3d centre = a.translation() + Eigen::Vector3d(0, 150, 0);
-  double mid_shift = 0.0, mid_expected = 0.0, line_shift = 0.0;
   for (Eigen::Index k = 0; k < r0.tcp_position.rows(); ++k) {
     const Eigen::Vector3d p0 = r0.tcp_position.row(k).transpose(), p1 = r1.tcp_position.row(k).transpose();
     const double along_y = p0.y() - a.translation().y();
     if (r0.primitive[k] == 1 && std::abs(along_y - 150.0) < 5.0) {
-      // Shift toward the centre (positive) against the expected K v^2 / R at this sample's speed.
-      mid_shift = (p1 - p0).dot((centre - p0).normalized());
-      const double v = r0.tcp_speed_mm_s[k];
-      mid_expected = K * v * v / 150.0;
+      out.mid_shift = (p1 - p0).dot((centre - p0).normalized());
+      out.mid_speed = r0.tcp_speed_mm_s[k];
     }
     if ((r0.primitive[k] == 0 && along_y < -30.0) || (r0.primitive[k] == 2 && along_y > 330.0))
-      line_shift = std::max(line_shift, (p1 - p0).norm());
+      out.line_shift = std::max(out.line_shift, (p1 - p0).norm());
   }
-  ASSERT_GT(mid_expected, 0.5);  // the arc runs near 1000 mm/s: about 1.3 mm
-  EXPECT_NEAR(mid_shift, mid_expected, 0.1 * mid_expected);
-  EXPECT_LT(line_shift, 1e-9);
+  return out;
+}
+}  // namespace
+
+TEST(Controller, ArcComplianceBowsCircleInteriorsTowardTheCentreOnly) {
+  // At v1000 with the v^2 law: mid-arc the TCP moves toward the centre by K v^2 / R; the lines before
+  // and after the arc do not move, and the timing is the reference's.
+  const RobotModel r = abb();
+  ControllerProfile base = ControllerProfile::for_robot(r);
+  base.servo_arc_compliance_s2 = 0.0;
+  base.servo_arc_speed_exponent = 2.0;
+  ControllerProfile with = base;
+  const double K = 2e-4;
+  with.servo_arc_compliance_s2 = K;
+  const ArcShift a = arc_shift(r, base, with, "v1000");
+  ASSERT_TRUE(a.same_timing);
+  const double expected = K * a.mid_speed * a.mid_speed / 150.0;
+  ASSERT_GT(expected, 0.5);  // the arc runs near 1000 mm/s: about 1.3 mm
+  EXPECT_NEAR(a.mid_shift, expected, 0.1 * expected);
+  EXPECT_LT(a.line_shift, 1e-9);
   // Out of range: named.
   ControllerProfile bad = base;
   bad.servo_arc_compliance_s2 = -1e-4;
   const std::string msg = curvetrack::testing::message_of<InvalidInputError>([&] { bad.check(); });
   EXPECT_CONTAINS(msg, "servo.arc_compliance_s2");
+}
+
+TEST(Controller, ArcBowGrowsWithTheSpeedToItsExponent) {
+  // The bow is K (1000 mm/s)^2 (v / 1000 mm/s)^g / R: with g = 1.25 an arc at v500 bows 2^0.75 = 1.68x
+  // as much as with the v^2 law, one at v1000 as much.
+  const RobotModel r = abb();
+  ControllerProfile base = ControllerProfile::for_robot(r);
+  base.servo_arc_compliance_s2 = 0.0;
+  const double K = 2e-4;
+  ControllerProfile square = base, slower = base;
+  square.servo_arc_compliance_s2 = slower.servo_arc_compliance_s2 = K;
+  square.servo_arc_speed_exponent = 2.0;
+  slower.servo_arc_speed_exponent = 1.25;
+  for (const char* speed : {"v500", "v1000"}) {
+    const ArcShift a = arc_shift(r, base, square, speed), b = arc_shift(r, base, slower, speed);
+    ASSERT_TRUE(a.same_timing && b.same_timing) << speed;
+    const double v = a.mid_speed / 1000.0;
+    EXPECT_NEAR(b.mid_speed, a.mid_speed, 1e-9) << speed;
+    EXPECT_NEAR(b.mid_shift / a.mid_shift, std::pow(v, 1.25 - 2.0), 0.03 * std::pow(v, -0.75)) << speed;
+    EXPECT_LT(b.line_shift, 1e-9) << speed;
+  }
+  for (double g : {-0.5, 4.5, std::numeric_limits<double>::quiet_NaN()}) {
+    ControllerProfile bad = base;
+    bad.servo_arc_speed_exponent = g;
+    EXPECT_CONTAINS(curvetrack::testing::message_of<InvalidInputError>([&] { bad.check(); }), "servo.arc_speed_exponent");
+  }
 }
 
 // The analytic IK tracks the path to the joints Newton converges to: whole runs agree to 1e-6 rad on

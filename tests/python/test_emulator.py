@@ -269,6 +269,11 @@ def test_arc_compliance_is_a_profile_parameter_that_moves_only_circles(abb, tmp_
     bad.write_text(text.replace("arc_compliance_s2: 1.0e-4", "arc_compliance_s2: strong"))
     with pytest.raises(Exception, match="arc_compliance_s2"):
         core.ControllerProfile.load(str(bad))
+    # The bow grows slower than v^2 in the shipped profile (step 13), and a bad exponent is named.
+    assert 1.0 <= shipped.servo_arc_speed_exponent < 2.0
+    bad.write_text(text.replace("arc_speed_exponent: 1.25", "arc_speed_exponent: 7"))
+    with pytest.raises(ValueError, match="arc_speed_exponent"):
+        core.ControllerProfile.load(str(bad))
 
 
 def _fidelity_module():

@@ -125,7 +125,10 @@ EmulationResult Controller::run(const Program& program, const EmulationOptions& 
         // Faded in and out over 10 mm (smoothstep) so that the corner paths join without a step.
         const double f = std::clamp(std::min(s - sp.s0, sp.s1 - s) / kArcFadeMm, 0.0, 1.0);
         const double v_log = v * profile_.log_clock_factor;  // mm/s of the log's clock
-        const double mag = profile_.servo_arc_compliance_s2 * v_log * v_log / pc.radius * f * f * (3.0 - 2.0 * f);
+        // K v^2 / R, or with another exponent the same at 1000 mm/s: K (1000 mm/s)^2 (v / 1000 mm/s)^g / R.
+        const double g = profile_.servo_arc_speed_exponent;
+        const double v_pow = g == 2.0 ? v_log * v_log : 1e6 * std::pow(v_log / 1000.0, g);
+        const double mag = profile_.servo_arc_compliance_s2 * v_pow / pc.radius * f * f * (3.0 - 2.0 * f);
         if (mag > 0) arc_shift.push_back({k, (pc.center - p) * (mag / pc.radius)});
       }
     }

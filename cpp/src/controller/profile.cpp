@@ -90,6 +90,8 @@ void ControllerProfile::check() const {
   nonneg(servo_swing_inertia_radius_mm, "servo.swing_inertia_radius_mm");
   if (!(servo_arc_compliance_s2 >= 0 && servo_arc_compliance_s2 <= 0.01))
     throw InvalidInputError("controller profile: servo.arc_compliance_s2 must be in [0, 0.01] s^2");
+  if (!(servo_arc_speed_exponent >= 0 && servo_arc_speed_exponent <= 4))
+    throw InvalidInputError("controller profile: servo.arc_speed_exponent must be in [0, 4]");
   for (int j = 0; j < 6; ++j) {
     if (!(servo_compliance_s2[j] >= 0 && servo_compliance_s2[j] <= 0.1))
       throw InvalidInputError("controller profile: servo.compliance_s2 must be in [0, 0.1] s^2");
@@ -208,6 +210,7 @@ ControllerProfile ControllerProfile::load(const std::string& file) {
   }
   p.servo_coupling_window_s = number(sv, "coupling_window_s", p.servo_coupling_window_s, file, "servo");
   p.servo_arc_compliance_s2 = number(sv, "arc_compliance_s2", p.servo_arc_compliance_s2, file, "servo");
+  p.servo_arc_speed_exponent = number(sv, "arc_speed_exponent", p.servo_arc_speed_exponent, file, "servo");
   p.servo_swing_inertia_radius_mm = number(sv, "swing_inertia_radius_mm", p.servo_swing_inertia_radius_mm, file, "servo");
   p.servo_natural_frequency_rad_s = vector6(sv, "natural_frequency_rad_s", p.servo_natural_frequency_rad_s, file, "servo");
   p.servo_damping = vector6(sv, "damping", p.servo_damping, file, "servo");

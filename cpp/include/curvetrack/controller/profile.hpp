@@ -149,6 +149,12 @@ struct ControllerProfile {
   /// 10 mm of the interior.  ABB logs: the arcs bow more than the joint-space model predicts, and
   /// neither corners nor lines show it (a term on every curved stretch overshoots the corners).
   double servo_arc_compliance_s2 = 0.0;
+  /// Deflection model: the arc term grows as the speed to this power, equal to the v^2 law at
+  /// 1000 mm/s: the bow is servo_arc_compliance_s2 x (1000 mm/s)^2 x (v / 1000 mm/s)^this / R.  ABB
+  /// logs: the arcs' bow beyond the per-joint model grows about linearly with the speed (movec_30_car
+  /// 0.044 / 0.098 / 0.196 / 0.288 mm at v300 / v500 / v1000 / v1500, movec_smooth 0.030 / 0.066 / 0.150
+  /// / 0.247 mm), where the lines' plateaus keep to v^2.
+  double servo_arc_speed_exponent = 2.0;
   /// Deflection model: J1's inertia rate (mm; 0 = off).  J1's inertia grows with the square of the
   /// wrist centre's distance r from its axis, so its torque d/dt(I1 q1') has the part I1' q1' besides
   /// I1 q1'': J1's curvature-part acceleration gets 2 r r' q1' / R^2, R = this radius of gyration.  ABB
