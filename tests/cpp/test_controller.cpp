@@ -634,6 +634,15 @@ TEST(Controller, SmallZonesCapTheCornerSpeedByTheCornerTime) {
 namespace {
 // The ABB profile with the corner speed left to the turn budget: no shortest corner time, joint
 // acceleration and normal acceleration limits raised out of the way, the log clock at 1.
+// Each value of `bad` in `field` makes check() throw a message that names `name`.
+void expect_check_names(ControllerProfile prof, double ControllerProfile::*field, std::initializer_list<double> bad,
+                        const char* name) {
+  for (double v : bad) {
+    prof.*field = v;
+    EXPECT_CONTAINS(curvetrack::testing::message_of<InvalidInputError>([&] { prof.check(); }), name);
+  }
+}
+
 ControllerProfile turn_budget_only_profile(const RobotModel& r) {
   ControllerProfile prof = ControllerProfile::for_robot(r);
   prof.log_clock_factor = 1.0;
@@ -729,10 +738,7 @@ TEST(Controller, ShallowCornerDipsRampOverTheDipFloorOfTheirTopSpeed) {
   const EmulationResult ra = Controller(r, r.tool("paint_gun").flange_T_tcp, off).run(p, kinematic());
   const EmulationResult rb = Controller(r, r.tool("paint_gun").flange_T_tcp, prof).run(p, kinematic());
   EXPECT_NEAR(crossing_time(ra, 900.0), crossing_time(rb, 900.0), 1e-9);
-  prof.dip_ramp_time_per_speed_s = -0.1;
-  EXPECT_CONTAINS(curvetrack::testing::message_of<InvalidInputError>([&] { prof.check(); }), "dip_ramp_time_per_speed_s");
-  prof.dip_ramp_time_per_speed_s = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_CONTAINS(curvetrack::testing::message_of<InvalidInputError>([&] { prof.check(); }), "dip_ramp_time_per_speed_s");
+  expect_check_names(prof, &ControllerProfile::dip_ramp_time_per_speed_s, {-0.1, std::numeric_limits<double>::quiet_NaN()}, "dip_ramp_time_per_speed_s");
 }
 
 TEST(Controller, RampJointLimitLengthensRampsThatLoadAJointBeyondIt) {
@@ -777,10 +783,7 @@ TEST(Controller, RampJointLimitLengthensRampsThatLoadAJointBeyondIt) {
   const EmulationResult loose = run(prof);
   ASSERT_EQ(loose.q.rows(), free_run.q.rows());
   EXPECT_EQ((loose.q - free_run.q).cwiseAbs().maxCoeff(), 0.0);
-  prof.ramp_joint_acceleration_scale = -1.0;
-  EXPECT_CONTAINS(curvetrack::testing::message_of<InvalidInputError>([&] { prof.check(); }), "ramp_joint_acceleration_scale");
-  prof.ramp_joint_acceleration_scale = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_CONTAINS(curvetrack::testing::message_of<InvalidInputError>([&] { prof.check(); }), "ramp_joint_acceleration_scale");
+  expect_check_names(prof, &ControllerProfile::ramp_joint_acceleration_scale, {-1.0, std::numeric_limits<double>::quiet_NaN()}, "ramp_joint_acceleration_scale");
 }
 
 TEST(Controller, TangentialComplianceDeflectsOnlyWhereThePathSpeedChanges) {
@@ -1080,11 +1083,7 @@ TEST(Controller, ArcBowGrowsWithTheSpeedToItsExponent) {
     EXPECT_NEAR(b.mid_shift / a.mid_shift, std::pow(v, 1.25 - 2.0), 0.03 * std::pow(v, -0.75)) << speed;
     EXPECT_LT(b.line_shift, 1e-9) << speed;
   }
-  for (double g : {-0.5, 4.5, std::numeric_limits<double>::quiet_NaN()}) {
-    ControllerProfile bad = base;
-    bad.servo_arc_speed_exponent = g;
-    EXPECT_CONTAINS(curvetrack::testing::message_of<InvalidInputError>([&] { bad.check(); }), "servo.arc_speed_exponent");
-  }
+  expect_check_names(base, &ControllerProfile::servo_arc_speed_exponent, {-0.5, 4.5, std::numeric_limits<double>::quiet_NaN()}, "servo.arc_speed_exponent");
 }
 
 // The analytic IK tracks the path to the joints Newton converges to: whole runs agree to 1e-6 rad on
