@@ -19,6 +19,9 @@ time_law:
   fine_pass_speed_min_mm_s: 5.0
   joint_velocity_scale: 1.0            # datasheet joint speeds (robot.yaml)
   joint_acceleration_scale: 1.0        # published estimates (robot.yaml)
+  # Off: the planning passes already hold every joint to the published estimates (scale 1.0 above, for
+  # ramps and corners alike); the ABB's ramp-shaped limit was measured on its logs' stops, not these.
+  ramp_joint_acceleration_scale: 0.0
 blend:
   # CNTn: corner rounding = n/100 * v * 0.12 s before and after the corner (clipped to half of each
   # segment): it grows with speed and CNT, it is not a radius.  CNTn keeps at least (n/100)^0.5 of the
