@@ -368,7 +368,7 @@ def profile_scan(ctxs, settings: list[dict], cycle_time: bool, max_error_to_targ
 
 
 def scalar_scan(ctxs, attr: str, key: str, grid, cycle_time: bool) -> dict:
-    """Steps 7, 9, 10: the best of `grid` for one profile attribute, as the yaml key it is written to."""
+    """Steps 7, 9, 10, 13: the best of `grid` for one profile attribute, as the yaml key it is written to."""
     best = profile_scan(ctxs, [{attr: v} for v in grid], cycle_time=cycle_time)
     return {key: float(best[attr])}
 

@@ -66,9 +66,10 @@ struct ControllerProfile {
   /// no such limit.  A ramp's mean path acceleration a is at most 2/pi x min over its nodes and joints
   /// of this x alpha_j / |dq_j/ds|, so that the sin^2 peak (pi/2 x the mean) of the path-acceleration
   /// part q' a stays within it; the ramp keeps its sin^2 shape and gets longer.  The curvature part
-  /// (corners) keeps the joint_acceleration_scale limits.  ABB logs: the final stops of the 30 deg
-  /// cases take the same time at v1000..vmax as the speed-change law gives for v1000, while the
-  /// smooth legs stop 10-40 % sooner (see docs/emulator_model.md).
+  /// (corners) keeps the joint_acceleration_scale limits.  ABB logs (final stop, 95 -> 5 % of the TCP
+  /// speed, v1000 / v1500 / vmax): the 30 deg cases, whose stop loads J2 beyond its table value, take
+  /// 0.172 / 0.224 / 0.236 s, the smooth legs 0.152 / 0.188 / 0.224 s: one brake factor cannot give
+  /// both (docs/emulator_model.md).
   double ramp_joint_acceleration_scale = 0.0;
   /// Cap on the mean tangential acceleration of a ramp (mm/s^2); the sin^2 peak is pi/2 times this.
   double max_mean_acceleration_mm_s2 = 8100.0;
