@@ -55,6 +55,8 @@ void init_controller(py::module_& m) {
                      "symmetric 6x6 (s^2) for the curvature part (its slow part with a coupling window); None: per-joint")
       .def_readwrite("servo_coupling_window_s", &ControllerProfile::servo_coupling_window_s)
       .def_readwrite("servo_arc_compliance_s2", &ControllerProfile::servo_arc_compliance_s2)
+      .def_readwrite("servo_tangential_speed_softening", &ControllerProfile::servo_tangential_speed_softening)
+      .def_readwrite("servo_tangential_softening_exponent", &ControllerProfile::servo_tangential_softening_exponent)
       .def_readwrite("servo_arc_speed_exponent", &ControllerProfile::servo_arc_speed_exponent)
       .def_readwrite("servo_swing_inertia_radius_mm", &ControllerProfile::servo_swing_inertia_radius_mm)
       .def_readwrite("servo_delay_s", &ControllerProfile::servo_delay_s)

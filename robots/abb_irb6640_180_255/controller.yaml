@@ -67,6 +67,8 @@ servo:
   # x 0.98 of step 5's fit since the shorter stops (step 12: 0.97 / 0.98 / 0.99 / 1.0, the max-error
   # prediction held to its 0.1 mm target).
   tangential_compliance_s2: [0.0005112, 0.0003529, 0.0001648, 7.369e-05, 7.342e-05, 0.0003737]
+  tangential_speed_softening: 0.065    # C_t / (1 + this (v / 1 m/s)^3): path-acceleration part, step 14
+  tangential_softening_exponent: 3.0   # chosen on held-out fits (docs/emulator_model.md); 2 fits better in-sample
   natural_frequency_rad_s: [164.3, 164.3, 164.3, 164.3, 164.3, 164.3]
   damping: 1.16
   delay_s: 0.022
@@ -97,5 +99,7 @@ fitted: >-
   (2026-12-22); the dip floor by a scan of the whole objective (--dip-only, 2026-12-22); the brake
   factor with the ramps' joint limit by a grid on the whole objective (--stop-only, 2026-12-22) and
   then a common scale of the path-acceleration compliances by a scan with the max-error prediction
-  held to its target (--tangential-scale-only, 2026-12-22).  Geometry constants (start_factor, linear_weight,
+  held to its target (--tangential-scale-only, 2026-12-22); the path-acceleration compliances' speed
+  softening by a scan of the same objective (--tangential-softening-only, session 14, exponent 3 by the
+  held-out check).  Geometry constants (start_factor, linear_weight,
   corner_min_time_s, the corner turn budget, acceleration caps) measured on the logs (rsdata README and docs/emulator_model.md).

@@ -431,6 +431,8 @@ ControllerProfile deflection_profile(const RobotModel& r, double w_rad_s) {
   prof.servo_model = ServoModel::Deflection;
   prof.servo_compliance_s2 << 4e-4, 3e-4, 1.5e-4, 1e-4, 5e-5, 3e-4;
   prof.servo_tangential_compliance_s2.reset();  // one compliance for the whole acceleration
+  prof.servo_tangential_speed_softening = 0.0;
+  prof.servo_tangential_softening_exponent = 2.0;
   prof.servo_compliance_matrix_s2.reset();       // per joint
   prof.servo_coupling_window_s = 0.0;
   prof.servo_swing_inertia_radius_mm = 0.0;    // no J1 inertia-rate term
@@ -829,6 +831,73 @@ TEST(Controller, TangentialComplianceDeflectsOnlyWhereThePathSpeedChanges) {
   sv.tangential_compliance_s2 = Vector6d::Zero();
   long offset = 0;
   EXPECT_THROW(track_reference(std::vector<Vector6d>(5, home()), {}, 0.004, sv, 1e-6, offset), InvalidInputError);
+}
+
+TEST(Controller, TangentialSofteningDividesThePathAccelerationPartByAPowerOfTheSpeed) {
+  // A joint path q(s) = q0 + e s + b s^2 (s in mm) run at the constant path acceleration a = 10 m/s^2
+  // from rest up to 2.5 m/s, unfiltered: the path-acceleration part deflects by C_t e' a / (1 + beta (v
+  // / 1 m/s)^p) sample by sample (e' = dq/ds there), the curvature part as before.
+  const double dt = 0.004, a_mm_s2 = 1e4, beta = 0.3;
+  Vector6d e, b;
+  e << 1e-4, -2e-4, 3e-4, 5e-4, -4e-4, 6e-4;  // rad/mm
+  b << 2e-8, 1e-8, -3e-8, 0, 4e-8, -1e-8;     // rad/mm^2
+  std::vector<Vector6d> ref;
+  std::vector<double> s_mm;
+  for (int k = 0; k <= 62; ++k) {
+    const double s = 0.5 * a_mm_s2 * (k * dt) * (k * dt);
+    s_mm.push_back(s);
+    ref.push_back(home() + e * s + b * s * s);
+  }
+  // The deflection at every interior reference sample.
+  auto deflection = [&](const ServoResponse& response) {
+    long offset = 0;
+    const std::vector<Vector6d> out = track_reference(ref, s_mm, dt, response, 1e-9, offset);
+    std::vector<Vector6d> d;
+    for (std::size_t k = 1; k + 1 < ref.size(); ++k) d.push_back(out[k + offset] - ref[k]);
+    return d;
+  };
+  auto softened = [&](ServoResponse sv, double p) {
+    sv.tangential_speed_softening = beta;
+    sv.tangential_softening_exponent = p;
+    return sv;
+  };
+  ServoResponse tangential = ServoResponse::of(deflection_profile(abb(), 0.0));
+  tangential.compliance_s2.setZero();
+  tangential.tangential_compliance_s2 = Vector6d::Constant(4e-4);
+  const std::vector<Vector6d> plain = deflection(tangential);
+  for (const double p : {2.0, 3.0}) {
+    const std::vector<Vector6d> soft = deflection(softened(tangential, p));
+    ASSERT_EQ(soft.size(), plain.size());
+    double worst = 0.0, largest = 0.0;
+    for (std::size_t i = 0; i < plain.size(); ++i) {
+      const std::size_t k = i + 1;
+      const double v_m_s = (s_mm[k + 1] - s_mm[k - 1]) / (2.0 * dt) * 1e-3;
+      worst = std::max(worst, (soft[i] - plain[i] / (1.0 + beta * std::pow(v_m_s, p))).cwiseAbs().maxCoeff());
+      largest = std::max(largest, plain[i].cwiseAbs().maxCoeff());
+    }
+    EXPECT_GT(largest, 1e-4);  // C_t e a at 10 m/s^2: 4e-4 x 6e-4 x 1e4 = 2.4 mrad on J6
+    EXPECT_LT(worst, 1e-9 * largest) << "exponent " << p;
+    // At 2.5 m/s the path-acceleration part is less than half of the unsoftened one.
+    EXPECT_LT(soft.back().cwiseAbs().maxCoeff(), 0.5 * plain.back().cwiseAbs().maxCoeff());
+  }
+  // The curvature part (C only) does not soften.
+  ServoResponse curvature = tangential;
+  curvature.compliance_s2.setConstant(3e-4);
+  curvature.tangential_compliance_s2 = Vector6d::Zero();
+  const std::vector<Vector6d> curv = deflection(curvature), curv_soft = deflection(softened(curvature, 2.0));
+  double curv_largest = 0.0, curv_diff = 0.0;
+  for (std::size_t i = 0; i < curv.size(); ++i) {
+    curv_largest = std::max(curv_largest, curv[i].cwiseAbs().maxCoeff());
+    curv_diff = std::max(curv_diff, (curv[i] - curv_soft[i]).cwiseAbs().maxCoeff());
+  }
+  EXPECT_GT(curv_largest, 1e-6);
+  EXPECT_EQ(curv_diff, 0.0);
+  // Bad values are named.
+  const ControllerProfile prof = deflection_profile(abb(), 0.0);
+  expect_check_names(prof, &ControllerProfile::servo_tangential_speed_softening, {-0.1, 101.0, std::numeric_limits<double>::quiet_NaN()},
+                     "servo.tangential_speed_softening");
+  expect_check_names(prof, &ControllerProfile::servo_tangential_softening_exponent, {0.0, 7.0, std::numeric_limits<double>::quiet_NaN()},
+                     "servo.tangential_softening_exponent");
 }
 
 TEST(Controller, SwingInertiaRateAddsTheCoriolisPartOfJ1sTorque) {

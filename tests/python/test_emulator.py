@@ -4,6 +4,7 @@ layout (two recorded runs copied from ../shared/rsdata)."""
 from __future__ import annotations
 
 import csv
+import re
 import importlib.util
 import shutil
 import subprocess
@@ -173,13 +174,14 @@ def test_tangential_compliance_and_corner_time_are_profile_parameters(abb):
     assert prof.servo_tangential_compliance_s2 is not None
     assert np.all(np.asarray(prof.servo_tangential_compliance_s2) > 0)
     assert prof.corner_min_time_s > 0
-    # Unset, one compliance takes the whole acceleration; equal to it, nothing changes.
+    # Unset, one compliance takes the whole acceleration; equal to it (and not softened), nothing changes.
     prog, _ = line_program(abb, Q0, [(0, 300, 0), (0, 200, -100)], core.abb_speed("v1000"), core.abb_zone("z10"))
     tool = core.program_tool(abb, prog)
     one = core.ControllerProfile.for_robot(abb)
     one.servo_tangential_compliance_s2 = None
     same = core.ControllerProfile.for_robot(abb)
     same.servo_tangential_compliance_s2 = np.asarray(same.servo_compliance_s2)
+    same.servo_tangential_speed_softening = 0.0
     qa = np.asarray(core.Controller(abb, tool, one).run(prog).q)
     qb = np.asarray(core.Controller(abb, tool, same).run(prog).q)
     assert qa.shape == qb.shape and np.abs(qa - qb).max() < 1e-12
@@ -350,6 +352,31 @@ def test_ramp_joint_limit_gives_the_30_degree_stops_their_recorded_length(shared
     for run in ("v1000_z10.csv", "vmax_z10.csv"):
         a, b = fid.evaluate_run(shipped, rows[run]), fid.evaluate_run(without, rows[run])
         assert a["T_emu"] == b["T_emu"] and a["mm_mean"] == b["mm_mean"], run
+
+
+def test_tangential_softening_brings_the_fast_ramps_onto_the_recordings(shared, tmp_path):
+    # The logged starts and stops of v1500 and vmax deflect less per unit of path acceleration than
+    # those of v300-v500.  With the path-acceleration compliances softened by the speed (step 14) the
+    # fast runs of the smooth and 30-degree cases miss the recorded path by 9-30 % less, the v300 runs
+    # move by under 1 %, and the cycle times do not move (the servo does not change the timing).
+    fid = _fidelity_module()
+    for case, fast in (("movec_smooth", ("v1500_z10.csv", "vmax_z10.csv")), ("movec_30_car", ("v1500_z10.csv", "vmax_fine.csv")),
+                       ("movel_smooth", ("v1500_z10.csv",))):
+        shipped, without, rows = _shipped_and_changed(fid, shared / "rsdata" / case, servo_tangential_speed_softening=0.0)
+        assert shipped.profile.servo_tangential_speed_softening > 0
+        for run in fast:
+            a, b = fid.evaluate_run(shipped, rows[run]), fid.evaluate_run(without, rows[run])
+            assert a["mm_mean"] < 0.92 * b["mm_mean"], (case, run, a["mm_mean"], b["mm_mean"])
+            assert a["T_emu"] == b["T_emu"], (case, run)
+        a, b = fid.evaluate_run(shipped, rows["v300_z10.csv"]), fid.evaluate_run(without, rows["v300_z10.csv"])
+        assert abs(a["mm_mean"] - b["mm_mean"]) < 0.01 * b["mm_mean"], (case, a["mm_mean"], b["mm_mean"])
+    # A bad value in the yaml is named.
+    text = (REPO / "robots" / "abb_irb6640_180_255" / "controller.yaml").read_text()
+    bad = tmp_path / "controller.yaml"
+    for key, value in (("tangential_speed_softening", "-1"), ("tangential_softening_exponent", "0")):
+        bad.write_text(re.sub(rf"{key}: [^ ]+", f"{key}: {value}", text, count=1))
+        with pytest.raises(ValueError, match=key):
+            core.ControllerProfile.load(str(bad))
 
 
 def test_calibration_score_counts_the_max_error_only_above_its_target_when_asked():

@@ -90,6 +90,10 @@ void ControllerProfile::check() const {
   nonneg(servo_swing_inertia_radius_mm, "servo.swing_inertia_radius_mm");
   if (!(servo_arc_compliance_s2 >= 0 && servo_arc_compliance_s2 <= 0.01))
     throw InvalidInputError("controller profile: servo.arc_compliance_s2 must be in [0, 0.01] s^2");
+  if (!(servo_tangential_speed_softening >= 0 && servo_tangential_speed_softening <= 100))
+    throw InvalidInputError("controller profile: servo.tangential_speed_softening must be in [0, 100]");
+  if (!(servo_tangential_softening_exponent > 0 && servo_tangential_softening_exponent <= 6))
+    throw InvalidInputError("controller profile: servo.tangential_softening_exponent must be in (0, 6]");
   if (!(servo_arc_speed_exponent >= 0 && servo_arc_speed_exponent <= 4))
     throw InvalidInputError("controller profile: servo.arc_speed_exponent must be in [0, 4]");
   for (int j = 0; j < 6; ++j) {
@@ -208,6 +212,10 @@ ControllerProfile ControllerProfile::load(const std::string& file) {
     }
     p.servo_compliance_matrix_s2 = c;
   }
+  p.servo_tangential_speed_softening =
+      number(sv, "tangential_speed_softening", p.servo_tangential_speed_softening, file, "servo");
+  p.servo_tangential_softening_exponent =
+      number(sv, "tangential_softening_exponent", p.servo_tangential_softening_exponent, file, "servo");
   p.servo_coupling_window_s = number(sv, "coupling_window_s", p.servo_coupling_window_s, file, "servo");
   p.servo_arc_compliance_s2 = number(sv, "arc_compliance_s2", p.servo_arc_compliance_s2, file, "servo");
   p.servo_arc_speed_exponent = number(sv, "arc_speed_exponent", p.servo_arc_speed_exponent, file, "servo");

@@ -12,6 +12,8 @@ ServoResponse ServoResponse::of(const ControllerProfile& p) {
   s.model = p.servo_model;
   s.compliance_s2 = p.servo_compliance_s2;
   s.tangential_compliance_s2 = p.servo_tangential_compliance_s2;
+  s.tangential_speed_softening = p.servo_tangential_speed_softening;
+  s.tangential_softening_exponent = p.servo_tangential_softening_exponent;
   s.compliance_matrix_s2 = p.servo_compliance_matrix_s2;
   s.coupling_window_s = p.servo_coupling_window_s;
   s.swing_inertia_radius_mm = p.servo_swing_inertia_radius_mm;
@@ -108,8 +110,9 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
   // filters the reference itself.  Deflection filters the reference's joint acceleration a (centred
   // second differences on the sample grid), each joint's through its own filter, and the deflection is
   // the compliance times the filtered acceleration.  With a tangential compliance a is split into the
-  // path-acceleration part q' s'' (q' = dq/ds, s'' from the arc length samples), deflecting with C_t,
-  // and the rest (the joint path's curvature at speed), deflecting with C.  With a coupled matrix the
+  // path-acceleration part q' s'' (q' = dq/ds, s'' from the arc length samples), deflecting with C_t
+  // (divided by 1 + softening (s' / 1000 mm/s)^exponent), and the rest (the joint path's curvature at speed),
+  // deflecting with C.  With a coupled matrix the
   // curvature part is split once more: its slow component over +- coupling_window (the steady load of
   // plateaus and arcs) deflects with the matrix, the rest (corner pulses) with the per-joint C; a zero
   // window gives all of it to the matrix.
@@ -124,6 +127,8 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
   const double inv_R2 = swing ? 1.0 / (sv.swing_inertia_radius_mm * sv.swing_inertia_radius_mm) : 0.0;
   const Vector6d& Cd = sv.compliance_s2;
   const Vector6d Ct = split ? *sv.tangential_compliance_s2 : Vector6d::Zero();
+  const double softening = split ? sv.tangential_speed_softening : 0.0;
+  const double softening_exponent = sv.tangential_softening_exponent;
   const Matrix6d Cm = coupled ? *sv.compliance_matrix_s2 : Matrix6d::Zero();
   std::vector<Vector6d> curv, tang, slow;  // Deflection inputs (rad/s^2)
   if (deflection) {
@@ -141,6 +146,12 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
       // At rest (no arc length to differentiate over) all of the acceleration speeds the path up.
       tang[k] = ds > 1e-9 ? Vector6d((r[k + 1] - r[k - 1]) / ds * sdd) : a;
       curv[k] = a - tang[k];
+      // The softening scales the filter's input: the same as scaling C_t sample by sample, before the
+      // filter spreads it.
+      if (softening > 0) {
+        const double v_m_s = ds / (2.0 * dt) * 1e-3;
+        tang[k] /= 1.0 + softening * (softening_exponent == 2.0 ? v_m_s * v_m_s : std::pow(v_m_s, softening_exponent));
+      }
     }
     if (swing) {
       // J1's torque d/dt(I1 q1') = I1 q1'' + I1' q1', I1 ~ r^2 + const: the second part as an acceleration

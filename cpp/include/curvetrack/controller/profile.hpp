@@ -135,6 +135,15 @@ struct ControllerProfile {
   /// then applies to the rest, q''(s) s'^2 (the joint path's curvature at speed).  Unset: one
   /// compliance for both.  ABB logs: straight-line plateaus and ramps deflect J1 differently.
   std::optional<Vector6d> servo_tangential_compliance_s2;
+  /// Deflection model with a tangential compliance: the path-acceleration part deflects less at speed,
+  /// with servo_tangential_compliance_s2 / (1 + this x (v / 1000 mm/s)^servo_tangential_softening_exponent),
+  /// v the reference TCP speed (mm/s of the controller's clock); 0 = off.  ABB logs: the stops and
+  /// starts of v1000-vmax deflect less per unit of path acceleration than those of v300-v500 (the best
+  /// common scale of the six tangential compliances, run by run: 1.0 at v300, 0.95 at v500, 0.9 at
+  /// v1000 and v1500, 0.8 at vmax), where the curvature part keeps one scale at every speed.
+  double servo_tangential_speed_softening = 0.0;
+  /// The softening's power of the speed (> 0).
+  double servo_tangential_softening_exponent = 2.0;
   /// Deflection model, optional: a symmetric 6x6 compliance (s^2) coupling the joints, for the curvature
   /// part of the acceleration (all of it without a tangential compliance), or with a coupling window
   /// for its slow component.  ABB logs: constant-speed arcs bow 1.6-1.9x more than the per-joint model

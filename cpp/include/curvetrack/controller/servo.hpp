@@ -34,6 +34,10 @@ struct ServoResponse {
   /// Deflection: compliance for the path-acceleration part q'(s) s'' of the joint acceleration (unset:
   /// compliance_s2 for all of it; needs the reference's arc length samples).
   std::optional<Vector6d> tangential_compliance_s2;
+  /// Deflection with a tangential compliance: it is divided by 1 + this x (v / 1000 mm/s)^exponent at
+  /// the reference TCP speed v (0 = off).
+  double tangential_speed_softening = 0.0;
+  double tangential_softening_exponent = 2.0;
   /// Deflection: a coupled (symmetric) compliance for the curvature part (with a window: its slow
   /// component; compliance_s2 the rest).
   std::optional<Matrix6d> compliance_matrix_s2;
