@@ -11,7 +11,7 @@
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --stop-only [--brake-grid 1.10,1.15,1.273] [--ramp-joint-grid 0,1.3,1.4,1.5] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --tangential-scale-only [--scale-grid 0.97,0.98,0.99,1] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --arc-exponent-only [--exponent-grid 1,1.25,1.5,1.75,2] [--write]
-    python tools/calibrate_abb_profile.py --data ../shared/rsdata --tangential-softening-only [--softening-grid 0,0.05,0.1,0.15,0.2] [--write]
+    python tools/calibrate_abb_profile.py --data ../shared/rsdata --tangential-softening-only [--softening-grid 0,0.05,0.1,0.15,0.2] [--softening-exponents 2,3] [--write]
 
 Every step takes --jobs N: worker processes that emulate the runs of each evaluation.
 Only the recordings in --data are used (the shared RobotStudio logs, ../shared/rsdata).  Steps:
@@ -65,9 +65,10 @@ Only the recordings in --data are used (the shared RobotStudio logs, ../shared/r
 13. (--arc-exponent-only, on the profile as it is) servo.arc_speed_exponent (the arc term grows as
     v^g, equal to the v^2 law at 1000 mm/s): a scan of --exponent-grid on the servo terms of the
     objective (as in step 7), all runs at v300..vmax.
-14. (--tangential-softening-only, on the profile as it is) servo.tangential_speed_softening (the
-    path-acceleration compliances divided by 1 + beta (v / 1000 mm/s)^2 at the reference TCP speed v):
-    a scan of --softening-grid on the whole objective with the max-error term as in step 12 (the
+14. (--tangential-softening-only, on the profile as it is) servo.tangential_speed_softening and
+    servo.tangential_softening_exponent (the path-acceleration compliances divided by
+    1 + beta (v / 1000 mm/s)^p at the reference TCP speed v): a scan of --softening-grid x
+    --softening-exponents on the whole objective with the max-error term as in step 12 (the
     softening trades the v1000+ stops against the v300/v500 max-error prediction), all runs at
     v300..vmax.
 The net delay (0.022 s) does not change any metric measured from the motion start and is not fitted.
@@ -373,9 +374,9 @@ def profile_scan(ctxs, settings: list[dict], cycle_time: bool, max_error_to_targ
     return dict(best[1])
 
 
-def scalar_scan(ctxs, attr: str, key: str, grid, cycle_time: bool, max_error_to_target: bool = False) -> dict:
-    """Steps 7, 9, 10, 13, 14: the best of `grid` for one profile attribute, as the yaml key it is written to."""
-    best = profile_scan(ctxs, [{attr: v} for v in grid], cycle_time=cycle_time, max_error_to_target=max_error_to_target)
+def scalar_scan(ctxs, attr: str, key: str, grid, cycle_time: bool) -> dict:
+    """Steps 7, 9, 10, 13: the best of `grid` for one profile attribute, as the yaml key it is written to."""
+    best = profile_scan(ctxs, [{attr: v} for v in grid], cycle_time=cycle_time)
     return {key: float(best[attr])}
 
 
@@ -391,6 +392,14 @@ def tangential_scale_scan(ctxs, scales) -> dict:
     settings = [{"servo_tangential_compliance_s2": base * k} for k in scales]
     best = profile_scan(ctxs, settings, cycle_time=True, max_error_to_target=True)
     return dict(tangential_compliance_s2=[float(v) for v in best["servo_tangential_compliance_s2"]])
+
+
+def tangential_softening_scan(ctxs, softenings, exponents) -> dict:
+    settings = [{"servo_tangential_speed_softening": b, "servo_tangential_softening_exponent": p}
+                for b in softenings for p in exponents]
+    best = profile_scan(ctxs, settings, cycle_time=True, max_error_to_target=True)
+    return dict(tangential_speed_softening=float(best["servo_tangential_speed_softening"]),
+                tangential_softening_exponent=float(best["servo_tangential_softening_exponent"]))
 
 
 def corner_turn_scan(ctxs, budgets, exponents) -> dict:
@@ -455,7 +464,8 @@ def main() -> int:
     ap.add_argument("--arc-exponent-only", action="store_true", help="only step 13, on the profile as it is")
     ap.add_argument("--exponent-grid", default="1,1.25,1.5,1.75,2", help="step 13: arc speed exponents to scan")
     ap.add_argument("--tangential-softening-only", action="store_true", help="only step 14, on the profile as it is")
-    ap.add_argument("--softening-grid", default="0,0.05,0.1,0.15,0.2", help="step 14: softenings of the path-acceleration compliances (per (m/s)^2)")
+    ap.add_argument("--softening-grid", default="0,0.05,0.1,0.15,0.2", help="step 14: softenings beta of the path-acceleration compliances")
+    ap.add_argument("--softening-exponents", default="3", help="step 14: powers p of the speed to scan")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes emulating the runs of each evaluation")
     ap.add_argument("--exclude", default="", help="comma-separated case names left out of the fit (to check it on them)")
     args = ap.parse_args()
@@ -477,8 +487,7 @@ def main() -> int:
     elif args.arc_exponent_only:
         values = scalar_scan(ctxs, "servo_arc_speed_exponent", "arc_speed_exponent", grid(args.exponent_grid), cycle_time=False)
     elif args.tangential_softening_only:
-        values = scalar_scan(ctxs, "servo_tangential_speed_softening", "tangential_speed_softening", grid(args.softening_grid),
-                             cycle_time=True, max_error_to_target=True)
+        values = tangential_softening_scan(ctxs, grid(args.softening_grid), grid(args.softening_exponents))
     elif args.stop_only:
         values = stop_scan(ctxs, grid(args.brake_grid), grid(args.ramp_joint_grid))
     elif args.tangential_scale_only:
