@@ -380,8 +380,8 @@ def test_tangential_softening_brings_the_fast_ramps_onto_the_recordings(shared, 
 
 
 def test_calibration_score_counts_the_max_error_only_above_its_target_when_asked():
-    # Step 12 trades path mismatch against the max-error prediction only where its 0.1 mm target is at
-    # stake; the other steps weigh the prediction linearly.
+    # Steps 12 and 14 trade path mismatch against the max-error prediction only where its 0.1 mm target
+    # is at stake; the other steps weigh the prediction linearly.
     spec = importlib.util.spec_from_file_location("calibrate_abb_profile", REPO / "tools" / "calibrate_abb_profile.py")
     tool = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(tool)
