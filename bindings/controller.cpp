@@ -12,6 +12,20 @@ void init_controller(py::module_& m) {
 
   py::enum_<ServoModel>(m, "ServoModel").value("LowPass", ServoModel::LowPass).value("Deflection", ServoModel::Deflection);
 
+  py::class_<ArmCompliance>(m, "ArmCompliance",
+                            "The arm's configuration-dependent compliance (s^2): J1 from its acceleration by j1 . [1, cos q2, sin q2, "
+                            "cos(q2+q3), sin(q2+q3)], J2/J3 from J2/J3's by j23 + j23_cos_q3 cos q3 + j23_sin_q3 sin q3, J4-J6 by wrist")
+      .def(py::init<>())
+      .def_readwrite("j1", &ArmCompliance::j1)
+      .def_readwrite("j23", &ArmCompliance::j23)
+      .def_readwrite("j23_cos_q3", &ArmCompliance::j23_cos_q3)
+      .def_readwrite("j23_sin_q3", &ArmCompliance::j23_sin_q3)
+      .def_readwrite("wrist", &ArmCompliance::wrist)
+      .def_readwrite("q2_range_rad", &ArmCompliance::q2_range_rad)
+      .def_readwrite("q3_range_rad", &ArmCompliance::q3_range_rad)
+      .def("j1_at", &ArmCompliance::j1_at, py::arg("q2"), py::arg("q3"))
+      .def("j23_at", &ArmCompliance::j23_at, py::arg("q3"));
+
   py::class_<ControllerProfile>(m, "ControllerProfile",
                                 "Controller profile parameters (robots/<robot>/controller.yaml); times in controller time")
       .def(py::init([](ControllerVendor v) { return ControllerProfile::defaults(v); }), py::arg("vendor") = ControllerVendor::Abb)
@@ -59,6 +73,8 @@ void init_controller(py::module_& m) {
       .def_readwrite("servo_tangential_softening_exponent", &ControllerProfile::servo_tangential_softening_exponent)
       .def_readwrite("servo_arc_speed_exponent", &ControllerProfile::servo_arc_speed_exponent)
       .def_readwrite("servo_swing_inertia_radius_mm", &ControllerProfile::servo_swing_inertia_radius_mm)
+      .def_readwrite("servo_arm_compliance", &ControllerProfile::servo_arm_compliance,
+                     "the arm's configuration-dependent compliance (ArmCompliance) or None")
       .def_readwrite("servo_delay_s", &ControllerProfile::servo_delay_s)
       .def_readwrite("servo_natural_frequency_rad_s", &ControllerProfile::servo_natural_frequency_rad_s)
       .def_readwrite("servo_damping", &ControllerProfile::servo_damping)

@@ -12,6 +12,7 @@
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --tangential-scale-only [--scale-grid 0.97,0.98,0.99,1] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --arc-exponent-only [--exponent-grid 1,1.25,1.5,1.75,2] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --tangential-softening-only [--softening-grid 0,0.05,0.1,0.15,0.2] [--softening-exponents 2,3] [--write]
+    python tools/calibrate_abb_profile.py --data ../shared/rsdata --arm-compliance-only [--arm-iterations 3] [--arm-max-weight 3] [--arm-ridge 0.01] [--write]
 
 Every step takes --jobs N: worker processes that emulate the runs of each evaluation.
 Only the recordings in --data are used (the shared RobotStudio logs, ../shared/rsdata).  Steps:
@@ -71,6 +72,19 @@ Only the recordings in --data are used (the shared RobotStudio logs, ../shared/r
     --softening-exponents on the whole objective with the max-error term as in step 12 (the
     softening trades the v1000+ stops against the v300/v500 max-error prediction), all runs at
     v300..vmax.
+15. (--arm-compliance-only, on the profile as it is) the arm's configuration-dependent compliance
+    servo.arm_compliance_s2 (J1 with its acceleration times 1, cos q2, sin q2, cos(q2+q3), sin(q2+q3);
+    J2/J3 with J2/J3's accelerations times 1, cos q3, sin q3; J4-J6 one common extra compliance; 18
+    coefficients): weighted linear least squares, iterated (--arm-iterations; each pass fits the
+    residual of the profile with the previous coefficients), of (a) the recorded TCP samples'
+    deviation from the emulated path, perpendicular to it, each run weighted equally, all runs at
+    v300..vmax, and (b) at v300/v500 one row per run for the max error (the recorded minus the emulated
+    max distance to the desired curve, along the emulated deviation there; weight --arm-max-weight
+    against a whole run's samples), on the regressors J_j (coefficient basis x joint acceleration) of
+    the emulated joints, with a ridge toward zero (--arm-ridge, relative to the mean diagonal of the
+    normal matrix: the five J1 functions are nearly collinear over the recorded configurations).  The
+    coefficients hold q2 and q3 within the recorded ranges (written with them).  With --exclude the
+    left-out cases are emulated with the shipped and the fitted coefficients (a held-out check).
 The net delay (0.022 s) does not change any metric measured from the motion start and is not fitted.
 Prints the fitted values (and with --write updates the yaml in place).  Needs the staged curvetrack
 package on PYTHONPATH and bench/fidelity.py (imported from the repository).
@@ -408,8 +422,133 @@ def corner_turn_scan(ctxs, budgets, exponents) -> dict:
     return dict(corner_turn_speed_mm_s=float(best["corner_turn_speed_mm_s"]), corner_turn_exponent=float(best["corner_turn_exponent"]))
 
 
+def arm_from_vector(v: np.ndarray, q2_range, q3_range) -> "core.ArmCompliance":
+    """The 18 coefficients (s^2) in the order j1 (5), j23, j23_cos_q3, j23_sin_q3 (row-major), wrist."""
+    a = core.ArmCompliance()
+    a.j1 = [float(x) for x in v[0:5]]
+    a.j23 = np.asarray(v[5:9], dtype=float).reshape(2, 2)
+    a.j23_cos_q3 = np.asarray(v[9:13], dtype=float).reshape(2, 2)
+    a.j23_sin_q3 = np.asarray(v[13:17], dtype=float).reshape(2, 2)
+    a.wrist = float(v[17])
+    a.q2_range_rad = [float(x) for x in q2_range]
+    a.q3_range_rad = [float(x) for x in q3_range]
+    return a
+
+
+def arm_regressors(ctx, q: np.ndarray, dt: float, q2_range, q3_range) -> np.ndarray:
+    """N x 3 x 18: the TCP displacement (mm) per unit coefficient (s^2) of each arm compliance term,
+    J_j(q) x basis(q) x the joint acceleration, on the joints q (N x 6, rad) sampled every dt."""
+    q = np.ascontiguousarray(q)
+    _, _, jac = ctx.kin.fk_jacobian_batch(q)
+    jp = np.asarray(jac)[:, :3, :]
+    a = np.gradient(np.gradient(q, dt, axis=0), dt, axis=0)
+    q2 = np.clip(q[:, 1], *q2_range)
+    q3 = np.clip(q[:, 2], *q3_range)
+    j1_basis = (np.ones_like(q2), np.cos(q2), np.sin(q2), np.cos(q2 + q3), np.sin(q2 + q3))
+    j23_basis = (np.ones_like(q3), np.cos(q3), np.sin(q3))
+    cols = [jp[:, :, 0] * (a[:, 0] * b)[:, None] for b in j1_basis]
+    for b in j23_basis:
+        for row in (1, 2):
+            for col in (1, 2):
+                cols.append(jp[:, :, row] * (a[:, col] * b)[:, None])
+    cols.append(sum(jp[:, :, j] * a[:, j][:, None] for j in range(3, 6)))
+    return np.stack(cols, axis=2)
+
+
+def set_arm(ctxs, arm) -> None:
+    for ctx in ctxs:
+        ctx.profile.servo_arm_compliance = arm
+        ctx.controller = core.Controller(ctx.robot, ctx.tool, ctx.profile)
+
+
+def arm_compliance_fit(ctxs, iterations: int, max_weight: float, ridge: float, held_out=()) -> dict:
+    speeds = ("v300", "v500", "v1000", "v1500", "vmax")
+    runs = [(ctx, row) for ctx in ctxs for row in F.read_index(ctx.dir) if row["speed"] in speeds]
+    # The configurations the recordings cover (their desired joint paths), rounded outward to 0.01 rad.
+    js = np.vstack([np.loadtxt(ctx.dir / "curve_js.csv", delimiter=",", skiprows=1, ndmin=2)[:, :3] for ctx in ctxs])
+    q2_range = (np.floor(js[:, 1].min() * 100) / 100, np.ceil(js[:, 1].max() * 100) / 100)
+    q3_range = (np.floor(js[:, 2].min() * 100) / 100, np.ceil(js[:, 2].max() * 100) / 100)
+    v = np.zeros(18)  # 1e-3 s^2 (the normal matrix is better scaled so)
+    for it in range(iterations + 1):
+        set_arm(ctxs, arm_from_vector(v * 1e-3, q2_range, q3_range) if it > 0 else None)
+        groups = run_groups(ctxs, runs)
+        meds = "  ".join(f"{sp} {np.median([r['mm_mean'] for r in rr]):.4f}" for sp, rr in sorted(groups.items(), key=lambda g: F.speed_key(g[0])))
+        print(f"pass {it}: objective {score(groups, max_error_to_target=True):.3f}  (median mean mismatch {meds})", flush=True)
+        if it == iterations:
+            break
+        normal = np.zeros((18, 18))
+        rhs = np.zeros(18)
+        for ctx, row in runs:
+            o = F.evaluate_run(ctx, row, keep=True)
+            p_rec, p_emu = o["p_rec"], o["p_emu"]
+            R = arm_regressors(ctx, o["q_emu"], o["dt"], q2_range, q3_range) * 1e-3  # mm per 1e-3 s^2
+            tangent = np.gradient(p_emu, axis=0)
+            length = np.linalg.norm(tangent, axis=1)
+            _, nearest = cKDTree(p_emu).query(p_rec)
+            moving = length[nearest] > 1e-3
+            k = nearest[moving]
+            t = tangent[k] / length[k][:, None]
+            perp = np.eye(3)[None] - t[:, :, None] * t[:, None, :]
+            e = np.einsum("kab,kb->ka", perp, p_rec[moving] - p_emu[k]).reshape(-1)
+            A = np.einsum("kab,kbc->kac", perp, R[k]).reshape(-1, 18)
+            normal += A.T @ A / len(k)
+            rhs += A.T @ e / len(k)
+            if row["speed"] in ("v300", "v500") and max_weight > 0:
+                d, i = ctx.curve_tree.query(p_emu)
+                m = int(np.argmax(d))
+                u = (p_emu[m] - ctx.curve[i[m]]) / max(d[m], 1e-12)
+                a_row = u @ R[m]
+                normal += max_weight * np.outer(a_row, a_row)
+                rhs += max_weight * a_row * (o["err_rec"] - o["err_emu"])
+        lam = ridge * np.trace(normal) / 18
+        v = v + np.linalg.solve(normal + lam * np.eye(18), rhs - lam * v)
+    arm = arm_from_vector(v * 1e-3, q2_range, q3_range)
+    if held_out:
+        for label, a in (("without the term", None), ("fitted without them", arm)):
+            set_arm(held_out, a)
+            hruns = [(ctx, row) for ctx in held_out for row in F.read_index(ctx.dir) if row["speed"] in speeds]
+            groups = run_groups(held_out, hruns)
+            meds = "  ".join(f"{sp} {np.median([r['mm_mean'] for r in rr]):.4f} / {np.median([abs(r['err_emu'] - r['err_rec']) for r in rr]):.3f}"
+                             for sp, rr in sorted(groups.items(), key=lambda g: F.speed_key(g[0])))
+            print(f"held out, {label}: objective {score(groups, max_error_to_target=True):.3f}  (median mean mismatch / max-error difference {meds})")
+    return dict(arm_compliance_s2=arm)
+
+
+def write_arm_block(arm) -> str:
+    def flow(x):
+        return "[" + ", ".join(f"{float(v):.4g}" for v in x) + "]"
+
+    def matrix(m):
+        m = np.asarray(m)
+        return "[" + ", ".join(flow(r) for r in m) + "]"
+
+    lines = ["  # The arm's configuration-dependent compliance on the whole joint acceleration (s^2; calibration",
+             "  # step 15): J1 x [1, cos q2, sin q2, cos(q2+q3), sin(q2+q3)] . j1, J2/J3 (rows) from J2/J3's",
+             "  # accelerations x j23 + j23_cos_q3 cos q3 + j23_sin_q3 sin q3, J4-J6 x wrist; q2 and q3 held within",
+             "  # the recorded configurations' ranges.",
+             "  arm_compliance_s2:",
+             f"    j1: {flow(arm.j1)}",
+             f"    j23: {matrix(arm.j23)}",
+             f"    j23_cos_q3: {matrix(arm.j23_cos_q3)}",
+             f"    j23_sin_q3: {matrix(arm.j23_sin_q3)}",
+             f"    wrist: {float(arm.wrist):.4g}",
+             f"    q2_range_rad: {flow(arm.q2_range_rad)}",
+             f"    q3_range_rad: {flow(arm.q3_range_rad)}"]
+    return "\n".join(lines) + "\n"
+
+
 def write_yaml(values: dict) -> None:
     text = YAML.read_text()
+    if "arm_compliance_s2" in values:
+        # A nested block: replaced whole (the key's line and the deeper-indented lines after it), or
+        # added after swing_inertia_radius_mm.
+        block = write_arm_block(values.pop("arm_compliance_s2"))
+        text, n = re.subn(r"^(?:  # The arm's configuration-dependent[^\n]*\n(?:  # [^\n]*\n)*)?  arm_compliance_s2:[^\n]*\n(?:    [^\n]*\n)*",
+                          lambda m: block, text, count=1, flags=re.M)
+        if n != 1:
+            text, n = re.subn(r"^(  swing_inertia_radius_mm:[^\n]*\n)", lambda m: m.group(1) + block, text, count=1, flags=re.M)
+        if n != 1:
+            raise SystemExit(f"{YAML}: no place for arm_compliance_s2")
     for key, val in values.items():
         if isinstance(val, list) and val and isinstance(val[0], list):
             # A matrix: one row per line, in flow style; replaced whole, or added to the servo section.
@@ -466,6 +605,10 @@ def main() -> int:
     ap.add_argument("--tangential-softening-only", action="store_true", help="only step 14, on the profile as it is")
     ap.add_argument("--softening-grid", default="0,0.05,0.1,0.15,0.2", help="step 14: softenings beta of the path-acceleration compliances")
     ap.add_argument("--softening-exponents", default="3", help="step 14: powers p of the speed to scan")
+    ap.add_argument("--arm-compliance-only", action="store_true", help="only step 15, on the profile as it is")
+    ap.add_argument("--arm-iterations", type=int, default=3, help="step 15: least-squares passes")
+    ap.add_argument("--arm-max-weight", type=float, default=3.0, help="step 15: weight of a run's max-error row (a run's samples: 1)")
+    ap.add_argument("--arm-ridge", type=float, default=0.01, help="step 15: ridge toward zero, relative to the normal matrix's mean diagonal")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes emulating the runs of each evaluation")
     ap.add_argument("--exclude", default="", help="comma-separated case names left out of the fit (to check it on them)")
     args = ap.parse_args()
@@ -477,7 +620,10 @@ def main() -> int:
     left_out = {c for c in args.exclude.split(",") if c}
     cases = sorted(d for d in args.data.iterdir() if (d / "program.json").exists() and d.name not in left_out)
     ctxs = [F.CaseContext(c) for c in cases]
-    if args.arc_only:
+    if args.arm_compliance_only:
+        held = [F.CaseContext(args.data / c) for c in sorted(left_out)]
+        values = arm_compliance_fit(ctxs, args.arm_iterations, args.arm_max_weight, args.arm_ridge, held)
+    elif args.arc_only:
         values = scalar_scan(ctxs, "servo_arc_compliance_s2", "arc_compliance_s2", grid(args.arc_grid), cycle_time=False)
     elif args.corner_turn_only:
         values = corner_turn_scan(ctxs, grid(args.turn_grid), grid(args.turn_exponents))
@@ -513,7 +659,7 @@ def main() -> int:
         values = joint_fit(ctxs, c0, args.evals)
         values["log_clock_factor"] = clock
     for k, v in values.items():
-        print(f"  {k}: {v}")
+        print(write_arm_block(v).rstrip() if isinstance(v, core.ArmCompliance) else f"  {k}: {v}")
     if args.write:
         write_yaml(values)
         print(f"written to {YAML}")

@@ -87,6 +87,18 @@ servo:
   # the second legs of the 30-degree corner cases bow sideways half as much as J1's acceleration alone
   # predicts.
   swing_inertia_radius_mm: 2090.0
+  # The arm's configuration-dependent compliance on the whole joint acceleration (s^2; calibration
+  # step 15): J1 x [1, cos q2, sin q2, cos(q2+q3), sin(q2+q3)] . j1, J2/J3 (rows) from J2/J3's
+  # accelerations x j23 + j23_cos_q3 cos q3 + j23_sin_q3 sin q3, J4-J6 x wrist; q2 and q3 held within
+  # the recorded configurations' ranges.
+  arm_compliance_s2:
+    j1: [8.188e-07, -1.872e-05, 2.525e-05, 1.374e-05, -9.25e-06]
+    j23: [[4.161e-05, 3.07e-05], [-2.619e-06, -5.176e-06]]
+    j23_cos_q3: [[2.98e-05, 3.242e-05], [6.843e-06, -1.66e-05]]
+    j23_sin_q3: [[-3.743e-05, -3.398e-05], [-5.103e-05, 1.193e-05]]
+    wrist: 2.781e-05
+    q2_range_rad: [0.26, 0.94]
+    q3_range_rad: [-0.26, 0.76]
 fitted: >-
   tools/calibrate_abb_profile.py on ../shared/rsdata (9 cases, 239 RobotStudio runs), 2026-12-13:
   log clock from plateau speeds; servo compliances by least squares of the recorded path deviation on
@@ -101,5 +113,6 @@ fitted: >-
   then a common scale of the path-acceleration compliances by a scan with the max-error prediction
   held to its target (--tangential-scale-only, 2026-12-22); the path-acceleration compliances' speed
   softening by a scan of the same objective (--tangential-softening-only, session 14, exponent 3 by the
-  held-out check).  Geometry constants (start_factor, linear_weight,
+  held-out check); the arm's configuration-dependent compliance by iterated weighted least squares of
+  the path deviation with one max-error row per v300/v500 run (--arm-compliance-only, session 15).  Geometry constants (start_factor, linear_weight,
   corner_min_time_s, the corner turn budget, acceleration caps) measured on the logs (rsdata README and docs/emulator_model.md).

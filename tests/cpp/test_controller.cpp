@@ -436,6 +436,7 @@ ControllerProfile deflection_profile(const RobotModel& r, double w_rad_s) {
   prof.servo_compliance_matrix_s2.reset();       // per joint
   prof.servo_coupling_window_s = 0.0;
   prof.servo_swing_inertia_radius_mm = 0.0;    // no J1 inertia-rate term
+  prof.servo_arm_compliance.reset();            // no configuration-dependent arm compliance
   prof.servo_natural_frequency_rad_s.setConstant(w_rad_s);
   prof.servo_damping.setConstant(0.9);
   prof.servo_delay_s.setZero();
@@ -1016,6 +1017,73 @@ TEST(Controller, CoupledComplianceDeflectsEachJointWithTheOthersAccelerations) {
   Matrix6d huge = C;
   huge(1, 1) = 0.5;
   refused(huge, "row 2, column 2");
+}
+
+TEST(Controller, ArmComplianceDeflectsTheArmByItsConfiguration) {
+  // Unfiltered, no delay: the arm term adds, sample by sample, J1: j1(q2, q3) a1, J2/J3: j23(q3) [a2, a3],
+  // J4-J6: wrist a_j (a the reference's centred second differences, q the reference joints).
+  const RobotModel r = abb();
+  const ControllerProfile prof = deflection_profile(r, 0.0);
+  const Program p = line_program(r, home(), {{0, 300, 0}, {0, 200, -150}}, abb_speed("v1000"), abb_zone("z20"));
+  auto run = [&](const ControllerProfile& pr) { return Controller(r, r.tool("paint_gun").flange_T_tcp, pr).run(p, EmulationOptions{}); };
+  ArmCompliance arm;
+  arm.j1 = {1e-5, -2e-5, 0.0, 0.0, 3e-5};
+  arm.j23 << 0.0, 3e-5, 1e-5, 0.0;
+  arm.j23_cos_q3 << 2e-5, 0.0, 0.0, 0.0;
+  arm.j23_sin_q3 << 0.0, 0.0, 0.0, -1e-5;
+  arm.wrist = 2e-5;
+  ControllerProfile with = prof;
+  with.servo_arm_compliance = arm;
+  const EmulationResult a = run(prof), b = run(with);
+  ASSERT_EQ(a.q.rows(), b.q.rows());
+  const double dt = prof.sample_period_s * prof.log_clock_factor;
+  double worst = 0.0, largest = 0.0, coupled = 0.0;
+  for (Eigen::Index k = 1; k + 1 < b.q.rows(); ++k) {
+    const Eigen::RowVectorXd q = b.q_reference.row(k);
+    const Vector6d rdd = (b.q_reference.row(k + 1) - 2.0 * q + b.q_reference.row(k - 1)).transpose() / (dt * dt);
+    Vector6d expected;
+    expected[0] = arm.j1_at(q[1], q[2]) * rdd[0];
+    expected.segment<2>(1) = arm.j23_at(q[2]) * rdd.segment<2>(1);
+    expected.tail<3>() = arm.wrist * rdd.tail<3>();
+    const Vector6d d = (b.q.row(k) - a.q.row(k)).transpose();
+    worst = std::max(worst, (d - expected).cwiseAbs().maxCoeff());
+    largest = std::max(largest, expected.cwiseAbs().maxCoeff());
+    coupled = std::max(coupled, std::abs(3e-5 * rdd[2]));  // J2's share of J3's acceleration
+  }
+  EXPECT_GT(largest, 1e-6);
+  EXPECT_GT(coupled, 1e-7);
+  EXPECT_LT(worst, 1e-9 * std::max(1.0, largest / 1e-6));
+  // The coefficients hold q2, q3 within their ranges: a trigonometric fit is not extrapolated.
+  ArmCompliance held = arm;
+  held.q2_range_rad = {0.3, 0.5};
+  held.q3_range_rad = {0.2, 0.2};
+  EXPECT_EQ(held.j1_at(1.5, -1.0), arm.j1_at(0.5, 0.2));
+  EXPECT_EQ(held.j1_at(0.4, 0.9), arm.j1_at(0.4, 0.2));
+  EXPECT_TRUE(held.j23_at(-2.0).isApprox(arm.j23_at(0.2)));
+  EXPECT_NE(arm.j1_at(1.5, -1.0), arm.j1_at(0.5, 0.2));
+  // Filtered, it still settles on the target.
+  with.servo_natural_frequency_rad_s.setConstant(150.0);
+  const EmulationResult filtered = run(with);
+  EXPECT_TRUE(filtered.q.allFinite());
+  EXPECT_LT((filtered.q.bottomRows<1>() - filtered.q_reference.bottomRows<1>()).cwiseAbs().maxCoeff(), 1e-6);
+  // Bad values are named.
+  auto refused = [&](const ArmCompliance& bad, const std::string& what) {
+    ControllerProfile pr = prof;
+    pr.servo_arm_compliance = bad;
+    EXPECT_CONTAINS(curvetrack::testing::message_of<InvalidInputError>([&] { pr.check(); }), what);
+  };
+  ArmCompliance nan = arm;
+  nan.j23_sin_q3(1, 0) = std::nan("");
+  refused(nan, "servo.arm_compliance_s2.j23_sin_q3 (row 2, column 1)");
+  ArmCompliance huge = arm;
+  huge.wrist = 0.5;
+  refused(huge, "servo.arm_compliance_s2.wrist");
+  ArmCompliance j1 = arm;
+  j1.j1[3] = -1.0;
+  refused(j1, "servo.arm_compliance_s2.j1 (entry 4)");
+  ArmCompliance range = arm;
+  range.q3_range_rad = {0.5, 0.1};
+  refused(range, "servo.arm_compliance_s2.q3_range_rad");
 }
 
 TEST(Controller, CouplingWindowGivesTheMatrixTheSlowCurvaturePartOnly) {

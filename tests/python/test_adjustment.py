@@ -159,14 +159,14 @@ def test_job_lengthens_the_run_outs_while_the_speed_they_allow_keeps_rising(abb,
 
     def ramp_stand_in(robot, tool, speed_mm_s, margin=1.2):
         asked.append(speed_mm_s)
-        return 100.0 * (speed_mm_s / 500.0) ** 2  # grows like a ramp's length, v T(v) / 2
+        return 60.0 * (speed_mm_s / 500.0) ** 2  # grows like a ramp's length, v T(v) / 2
 
     monkeypatch.setattr(pipeline, "ramp_runout_mm", ramp_stand_in)
     job = pipeline.run_job(abb, ct.builtin_curve("curve1", points=3000), generations=3, primitives="movel",
                            segment_length_mm=10.0, extension_mm=20.0, tolerance_mm_s=25.0)
     first, retries = job.forms[0], job.forms[1:]
-    assert 2 <= len(retries) <= 3  # here: 131 mm, faster, then 158 mm for that speed
-    assert [r.runout_mm for r in retries] == [round(100.0 * (v / 500.0) ** 2) for v in asked[:len(retries)]]
+    assert 2 <= len(retries) <= 3  # here: 87 mm, faster, then 103 mm for that speed
+    assert [r.runout_mm for r in retries] == [round(60.0 * (v / 500.0) ** 2) for v in asked[:len(retries)]]
     assert all(r.segment_length_mm == first.segment_length_mm for r in retries)
     speeds = [f.speed.speed_mm_s for f in job.forms]
     for k in range(1, len(retries)):

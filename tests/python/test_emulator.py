@@ -426,3 +426,51 @@ def test_calibration_scan_gives_the_same_objective_with_worker_processes(shared)
     lines = [line for line in serial.splitlines() if "objective" in line]
     assert len(lines) == 2 and lines[0] != lines[1], serial
     assert [line for line in forked.splitlines() if "objective" in line] == lines
+
+
+def _calibration_tool():
+    spec = importlib.util.spec_from_file_location("calibrate_abb_profile", REPO / "tools" / "calibrate_abb_profile.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    return tool
+
+
+def test_arm_compliance_brings_the_runs_of_every_speed_onto_the_recordings(shared):
+    # The arm's configuration-dependent compliance (step 15): without it the z10 runs of the smooth and
+    # 30-degree cases miss the recorded path by 10-50 % more at v500-v1500; the timing does not move.
+    fid = _fidelity_module()
+    for case in ("movel_smooth", "movelcl_30_car", "movec_smooth", "movel_30_car"):
+        shipped, without, rows = _shipped_and_changed(fid, shared / "rsdata" / case, servo_arm_compliance=None)
+        assert shipped.profile.servo_arm_compliance is not None
+        for run in ("v500_z10.csv", "v1000_z10.csv", "v1500_z10.csv"):
+            a, b = fid.evaluate_run(shipped, rows[run]), fid.evaluate_run(without, rows[run])
+            assert a["mm_mean"] < 0.93 * b["mm_mean"], (case, run, a["mm_mean"], b["mm_mean"])
+            assert a["T_emu"] == b["T_emu"], (case, run)
+
+
+def test_arm_compliance_block_round_trips_and_bad_blocks_are_named(abb, tmp_path):
+    # The calibration tool writes the yaml block that the profile loader reads back (4 significant
+    # digits); a malformed block is refused naming the key.
+    tool = _calibration_tool()
+    shipped = core.ControllerProfile.for_robot(abb).servo_arm_compliance
+    assert shipped is not None and shipped.q2_range_rad[0] < shipped.q2_range_rad[1]
+    text = (REPO / "robots" / "abb_irb6640_180_255" / "controller.yaml").read_text()
+    v = np.arange(1, 19) * 1e-6 * np.array([1, -1] * 9)
+    arm = tool.arm_from_vector(v, (0.1, 0.9), (-0.3, 0.8))
+    block = tool.write_arm_block(arm)
+    start = text.index("  # The arm's configuration-dependent")
+    end = text.index("fitted:")
+    f = tmp_path / "controller.yaml"
+    f.write_text(text[:start] + block + text[end:])
+    back = core.ControllerProfile.load(str(f)).servo_arm_compliance
+    got = np.r_[back.j1, np.ravel(back.j23), np.ravel(back.j23_cos_q3), np.ravel(back.j23_sin_q3), back.wrist]
+    assert np.allclose(got, v, rtol=1e-3, atol=0)
+    assert list(back.q2_range_rad) == [0.1, 0.9] and list(back.q3_range_rad) == [-0.3, 0.8]
+    assert back.j1_at(2.0, 0.0) == pytest.approx(back.j1_at(0.9, 0.0))  # held within its range
+    for old, new, name in (("    j23: [[", "    j23: [[1e-5], [", "arm_compliance_s2.j23"),
+                           ("    wrist: ", "    wrist: x", "arm_compliance_s2.wrist"),
+                           ("    wrist: ", "    wrist: 0.5\n    wirst: ", "unknown key 'wirst'"),
+                           ("    q3_range_rad: [", "    q3_range_rad: [2, ", "q3_range_rad")):
+        f.write_text(text[:start] + block.replace(old, new, 1) + text[end:])
+        with pytest.raises(ValueError, match=re.escape(name)):
+            core.ControllerProfile.load(str(f))

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <string>
+#include <utility>
 
 #include <yaml-cpp/yaml.h>
 
@@ -119,6 +121,24 @@ void ControllerProfile::check() const {
     if (servo_natural_frequency_rad_s[j] > 0 && !(servo_damping[j] >= 0.3 && servo_damping[j] <= 10.0))
       throw InvalidInputError("controller profile: servo.damping must be in [0.3, 10]");
   }
+  if (servo_arm_compliance) {
+    const ArmCompliance& a = *servo_arm_compliance;
+    auto bounded = [](double c, const std::string& what) {
+      if (!(std::abs(c) <= 0.1))
+        throw InvalidInputError("controller profile: servo.arm_compliance_s2." + what + " must be finite and in [-0.1, 0.1] s^2");
+    };
+    for (int i = 0; i < 5; ++i) bounded(a.j1[i], "j1 (entry " + std::to_string(i + 1) + ")");
+    const std::pair<const Eigen::Matrix2d*, const char*> blocks[] = {{&a.j23, "j23"}, {&a.j23_cos_q3, "j23_cos_q3"}, {&a.j23_sin_q3, "j23_sin_q3"}};
+    for (const auto& [m, name] : blocks)
+      for (int r = 0; r < 2; ++r)
+        for (int c = 0; c < 2; ++c)
+          bounded((*m)(r, c), std::string(name) + " (row " + std::to_string(r + 1) + ", column " + std::to_string(c + 1) + ")");
+    bounded(a.wrist, "wrist");
+    const std::pair<const std::array<double, 2>*, const char*> ranges[] = {{&a.q2_range_rad, "q2_range_rad"}, {&a.q3_range_rad, "q3_range_rad"}};
+    for (const auto& [rg, name] : ranges)
+      if (!(std::isfinite((*rg)[0]) && std::isfinite((*rg)[1]) && (*rg)[0] <= (*rg)[1]))
+        throw InvalidInputError(std::string("controller profile: servo.arm_compliance_s2.") + name + " must be two finite angles, low <= high (rad)");
+  }
 }
 
 ControllerProfile ControllerProfile::load(const std::string& file) {
@@ -220,6 +240,49 @@ ControllerProfile ControllerProfile::load(const std::string& file) {
   p.servo_arc_compliance_s2 = number(sv, "arc_compliance_s2", p.servo_arc_compliance_s2, file, "servo");
   p.servo_arc_speed_exponent = number(sv, "arc_speed_exponent", p.servo_arc_speed_exponent, file, "servo");
   p.servo_swing_inertia_radius_mm = number(sv, "swing_inertia_radius_mm", p.servo_swing_inertia_radius_mm, file, "servo");
+  if (const YAML::Node a = sv["arm_compliance_s2"]) {
+    // j1: 5 numbers; j23, j23_cos_q3, j23_sin_q3: 2 rows of 2 numbers; wrist: a number (all s^2).
+    const std::string where = file + ": servo.arm_compliance_s2";
+    if (!a.IsMap()) throw RobotModelError(where + " must be a map with keys j1, j23, j23_cos_q3, j23_sin_q3, wrist");
+    auto num = [&](const YAML::Node& v, const std::string& what) {
+      try {
+        return v.as<double>();
+      } catch (const YAML::Exception&) {
+        throw RobotModelError(where + "." + what + " must be a number");
+      }
+    };
+    ArmCompliance c;
+    if (const YAML::Node j1 = a["j1"]) {
+      if (!j1.IsSequence() || j1.size() != 5) throw RobotModelError(where + ".j1 must be 5 numbers (s^2)");
+      for (int i = 0; i < 5; ++i) c.j1[i] = num(j1[i], "j1 entry " + std::to_string(i + 1));
+    }
+    const std::pair<Eigen::Matrix2d*, const char*> blocks[] = {{&c.j23, "j23"}, {&c.j23_cos_q3, "j23_cos_q3"}, {&c.j23_sin_q3, "j23_sin_q3"}};
+    for (const auto& [m, name] : blocks) {
+      const YAML::Node b = a[name];
+      if (!b) continue;
+      if (!b.IsSequence() || b.size() != 2) throw RobotModelError(where + "." + name + " must be 2 rows of 2 numbers (s^2)");
+      for (int r = 0; r < 2; ++r) {
+        if (!b[r].IsSequence() || b[r].size() != 2)
+          throw RobotModelError(where + "." + name + " row " + std::to_string(r + 1) + " must be 2 numbers");
+        for (int k = 0; k < 2; ++k)
+          (*m)(r, k) = num(b[r][k], std::string(name) + " row " + std::to_string(r + 1) + ", column " + std::to_string(k + 1));
+      }
+    }
+    if (a["wrist"]) c.wrist = num(a["wrist"], "wrist");
+    const std::pair<std::array<double, 2>*, const char*> ranges[] = {{&c.q2_range_rad, "q2_range_rad"}, {&c.q3_range_rad, "q3_range_rad"}};
+    for (const auto& [rg, name] : ranges) {
+      const YAML::Node b = a[name];
+      if (!b) continue;
+      if (!b.IsSequence() || b.size() != 2) throw RobotModelError(where + "." + name + " must be 2 numbers [low, high] (rad)");
+      for (int k = 0; k < 2; ++k) (*rg)[k] = num(b[k], std::string(name) + " entry " + std::to_string(k + 1));
+    }
+    for (const auto& kv : a) {
+      const std::string k = kv.first.as<std::string>();
+      if (k != "j1" && k != "j23" && k != "j23_cos_q3" && k != "j23_sin_q3" && k != "wrist" && k != "q2_range_rad" && k != "q3_range_rad")
+        throw RobotModelError(where + ": unknown key '" + k + "' (j1, j23, j23_cos_q3, j23_sin_q3, wrist, q2_range_rad, q3_range_rad)");
+    }
+    p.servo_arm_compliance = c;
+  }
   p.servo_natural_frequency_rad_s = vector6(sv, "natural_frequency_rad_s", p.servo_natural_frequency_rad_s, file, "servo");
   p.servo_damping = vector6(sv, "damping", p.servo_damping, file, "servo");
   p.servo_delay_s = vector6(sv, "delay_s", p.servo_delay_s, file, "servo");

@@ -17,6 +17,7 @@ ServoResponse ServoResponse::of(const ControllerProfile& p) {
   s.compliance_matrix_s2 = p.servo_compliance_matrix_s2;
   s.coupling_window_s = p.servo_coupling_window_s;
   s.swing_inertia_radius_mm = p.servo_swing_inertia_radius_mm;
+  s.arm_compliance = p.servo_arm_compliance;
   s.natural_frequency_rad_s = p.servo_natural_frequency_rad_s;
   s.damping = p.servo_damping;
   s.delay_s = p.servo_delay_s;
@@ -130,13 +131,17 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
   const double softening = split ? sv.tangential_speed_softening : 0.0;
   const double softening_exponent = sv.tangential_softening_exponent;
   const Matrix6d Cm = coupled ? *sv.compliance_matrix_s2 : Matrix6d::Zero();
-  std::vector<Vector6d> curv, tang, slow;  // Deflection inputs (rad/s^2)
+  // The arm compliance deflects with the whole acceleration, through a bank of its own.
+  const ArmCompliance* arm = deflection && sv.arm_compliance ? &*sv.arm_compliance : nullptr;
+  std::vector<Vector6d> curv, tang, slow, total;  // Deflection inputs (rad/s^2)
   if (deflection) {
     curv.assign(n, Vector6d::Zero());
     if (split) tang.assign(n, Vector6d::Zero());
+    if (arm) total.assign(n, Vector6d::Zero());
     auto s_at = [&](long k) { return k < pad ? 0.0 : s_in[k - pad]; };
     for (long k = 1; k + 1 < n; ++k) {
       const Vector6d a = (r[k + 1] - 2.0 * r[k] + r[k - 1]) / (dt * dt);
+      if (arm) total[k] = a;
       if (!split) {
         curv[k] = a;
         continue;
@@ -211,13 +216,15 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
   Bank* b_curv = nullptr;
   Bank* b_tang = nullptr;
   Bank* b_slow = nullptr;
-  banks.reserve(3);
+  Bank* b_arm = nullptr;
+  banks.reserve(4);
   if (!deflection) {
     banks.push_back({&r, r_end, r.front(), zero, {}});
   } else {
     if (!curv.empty()) b_curv = &banks.emplace_back(Bank{&curv, zero, curv.front(), zero, {}});
     if (split) b_tang = &banks.emplace_back(Bank{&tang, zero, tang.front(), zero, {}});
     if (coupled) b_slow = &banks.emplace_back(Bank{&slow, zero, slow.front(), zero, {}});
+    if (arm) b_arm = &banks.emplace_back(Bank{&total, zero, total.front(), zero, {}});
   }
   const long max_extra = static_cast<long>(std::ceil(5.0 / dt));
   for (Bank& b : banks) {
@@ -250,6 +257,7 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
       if (b_curv) off += Cd.cwiseProduct(b_curv->x);
       if (b_tang) off += Ct.cwiseProduct(b_tang->x);
       if (b_slow) off += Cm * b_slow->x;
+      if (b_arm) off += arm->deflection(b_arm->x, r_end[1], r_end[2]);
       const bool done = (off.cwiseAbs().array() <= settle.array()).all();
       if (done && settled_at < 0) settled_at = k;
       if (!done) settled_at = -1;
@@ -269,6 +277,7 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
   // Output until it has settled on the end.
   std::vector<Vector6d> out;
   out.reserve(ny);
+  Vector6d arm_y = Vector6d::Zero();
   for (long i = 0;; ++i) {
     Vector6d o;
     for (int j = 0; j < 6; ++j) {
@@ -285,10 +294,19 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
           for (int k = 0; k < 6; ++k)
             if (Cm(j, k) != 0.0) d += Cm(j, k) * sample_at(b_slow->y, tr + group[k], k);
         }
+        if (b_arm) arm_y[j] = sample_at(b_arm->y, tr + group[j], j);
         o[j] = rj + d;
       } else {
         o[j] = sample_at(banks[0].y, static_cast<double>(i) + lead[j], j);
       }
+    }
+    if (b_arm) {
+      // Each joint's filtered acceleration as read above, the coefficients at the reference joints
+      // of J2/J3's output time (the arm joints share one delay in the fitted profiles; J2's is used).
+      const double tr = static_cast<double>(i) - delay[1];
+      const double q2 = tr <= 0 ? r.front()[1] : (tr >= n - 1 ? r_end[1] : sample_at(r, tr, 1));
+      const double q3 = tr <= 0 ? r.front()[2] : (tr >= n - 1 ? r_end[2] : sample_at(r, tr, 2));
+      o += arm->deflection(arm_y, q2, q3);
     }
     out.push_back(o);
     if (i + 1 >= n && ((o - r_end).cwiseAbs().maxCoeff() <= tol || i + 1 >= ny)) break;

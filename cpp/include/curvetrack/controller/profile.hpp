@@ -4,6 +4,9 @@
 // documented modelling choice).  Times are controller time unless a name says log time.
 #pragma once
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <optional>
 #include <string>
 
@@ -18,6 +21,53 @@ enum class ControllerVendor { Abb, Fanuc };
 enum class ServoModel {
   LowPass,     ///< each joint a delay-compensated second-order low-pass of its reference
   Deflection,  ///< the reference plus a compliance times the (filtered) joint acceleration
+};
+
+/// Deflection model, optional: a configuration-dependent compliance of the arm on the whole joint
+/// acceleration a (both parts, unsoftened, through the servo filter), added to the per-joint
+/// compliances.  J1 deflects with its own acceleration times
+///   j1[0] + j1[1] cos q2 + j1[2] sin q2 + j1[3] cos(q2 + q3) + j1[4] sin(q2 + q3)   (s^2),
+/// J2 and J3 (rows) with the accelerations of J2 and J3 (columns) times
+///   j23 + j23_cos_q3 cos q3 + j23_sin_q3 sin q3   (2 x 2, s^2),
+/// J4-J6 with their own accelerations times `wrist` (s^2); q the reference joints at the same time,
+/// held within q2_range_rad / q3_range_rad (the configurations the coefficients were fitted on: a
+/// trigonometric fit is not extrapolated).
+/// The arm's inertia seen by J1 changes with its reach (q2, q3) and J2/J3's inertia matrix with the
+/// elbow angle q3, coupling the two; ABB logs: the starts and stops deflect differently from case to
+/// case in a way one per-joint compliance cannot follow (docs/emulator_model.md, calibration step 15).
+struct ArmCompliance {
+  std::array<double, 5> j1{};
+  Eigen::Matrix2d j23 = Eigen::Matrix2d::Zero();
+  Eigen::Matrix2d j23_cos_q3 = Eigen::Matrix2d::Zero();
+  Eigen::Matrix2d j23_sin_q3 = Eigen::Matrix2d::Zero();
+  double wrist = 0.0;
+  std::array<double, 2> q2_range_rad{-M_PI, M_PI};
+  std::array<double, 2> q3_range_rad{-M_PI, M_PI};
+
+  /// J1's coefficient at (q2, q3) (s^2).
+  double j1_at(double q2, double q3) const {
+    q2 = std::clamp(q2, q2_range_rad[0], q2_range_rad[1]);
+    q3 = std::clamp(q3, q3_range_rad[0], q3_range_rad[1]);
+    return j1[0] + j1[1] * std::cos(q2) + j1[2] * std::sin(q2) + j1[3] * std::cos(q2 + q3) + j1[4] * std::sin(q2 + q3);
+  }
+  /// J2/J3's 2 x 2 coefficients at q3 (s^2).
+  Eigen::Matrix2d j23_at(double q3) const {
+    q3 = std::clamp(q3, q3_range_rad[0], q3_range_rad[1]);
+    return j23 + j23_cos_q3 * std::cos(q3) + j23_sin_q3 * std::sin(q3);
+  }
+  /// The joint deflections (rad) for filtered joint accelerations a (rad/s^2) at (q2, q3): the same as
+  /// j1_at and j23_at, with cos/sin(q2 + q3) by the angle sums (a per-sample hot path).
+  Vector6d deflection(const Vector6d& a, double q2, double q3) const {
+    q2 = std::clamp(q2, q2_range_rad[0], q2_range_rad[1]);
+    q3 = std::clamp(q3, q3_range_rad[0], q3_range_rad[1]);
+    const double c2 = std::cos(q2), s2 = std::sin(q2), c3 = std::cos(q3), s3 = std::sin(q3);
+    const double c23 = c2 * c3 - s2 * s3, s23 = s2 * c3 + c2 * s3;
+    Vector6d d;
+    d[0] = (j1[0] + j1[1] * c2 + j1[2] * s2 + j1[3] * c23 + j1[4] * s23) * a[0];
+    d.segment<2>(1) = (j23 + j23_cos_q3 * c3 + j23_sin_q3 * s3) * a.segment<2>(1);
+    d.tail<3>() = wrist * a.tail<3>();
+    return d;
+  }
 };
 
 struct ControllerProfile {
@@ -171,6 +221,8 @@ struct ControllerProfile {
   /// logs: the second legs of the 30-degree corner cases (the arm reaching out while J1 turns) bow half
   /// as much sideways as J1's acceleration alone predicts.
   double servo_swing_inertia_radius_mm = 0.0;
+  /// Deflection model, optional: the arm's configuration-dependent compliance (ArmCompliance).
+  std::optional<ArmCompliance> servo_arm_compliance;
   Vector6d servo_natural_frequency_rad_s = Vector6d::Zero();
   Vector6d servo_damping = Vector6d::Ones();
   Vector6d servo_delay_s = Vector6d::Zero();

@@ -10,7 +10,9 @@
 //    acceleration through the same filter (group delay compensated); optionally with a compliance of
 //    its own for the path-acceleration part q'(s) s'' of a_j, and a coupled 6x6 compliance for the
 //    slow component of the rest (its s'^2-weighted moving average: plateaus, arcs; the per-joint C_j
-//    keep the corner pulses).  The deviation from the path is
+//    keep the corner pulses), and a configuration-dependent arm compliance on the whole filtered
+//    acceleration (ArmCompliance: J1 by the reach, J2/J3 coupled by the elbow angle, J4-J6 one extra).
+//    The deviation from the path is
 //    proportional to the joint accelerations (what a linear regression of the recorded path
 //    deviation finds: straight lines bow with v^2, ramps and corners push the TCP along the
 //    acceleration); the filter keeps short acceleration pulses from giving full deflection, and the
@@ -47,6 +49,8 @@ struct ServoResponse {
   /// Deflection: J1's radius of gyration (mm) for its inertia-rate term 2 r r' q1' / R^2 (0 = off; needs
   /// the wrist centre's squared distance r^2 from J1's axis per reference sample).
   double swing_inertia_radius_mm = 0.0;
+  /// Deflection: the arm's configuration-dependent compliance on the whole filtered acceleration.
+  std::optional<ArmCompliance> arm_compliance;
   Vector6d natural_frequency_rad_s = Vector6d::Zero();  ///< 0 = ideal (LowPass) / unfiltered (Deflection)
   Vector6d damping = Vector6d::Ones();
   Vector6d delay_s = Vector6d::Zero();
