@@ -55,16 +55,11 @@ struct ArmCompliance {
     q3 = std::clamp(q3, q3_range_rad[0], q3_range_rad[1]);
     return j23 + j23_cos_q3 * std::cos(q3) + j23_sin_q3 * std::sin(q3);
   }
-  /// The joint deflections (rad) for filtered joint accelerations a (rad/s^2) at (q2, q3): the same as
-  /// j1_at and j23_at, with cos/sin(q2 + q3) by the angle sums (a per-sample hot path).
+  /// The joint deflections (rad) for filtered joint accelerations a (rad/s^2) at (q2, q3).
   Vector6d deflection(const Vector6d& a, double q2, double q3) const {
-    q2 = std::clamp(q2, q2_range_rad[0], q2_range_rad[1]);
-    q3 = std::clamp(q3, q3_range_rad[0], q3_range_rad[1]);
-    const double c2 = std::cos(q2), s2 = std::sin(q2), c3 = std::cos(q3), s3 = std::sin(q3);
-    const double c23 = c2 * c3 - s2 * s3, s23 = s2 * c3 + c2 * s3;
     Vector6d d;
-    d[0] = (j1[0] + j1[1] * c2 + j1[2] * s2 + j1[3] * c23 + j1[4] * s23) * a[0];
-    d.segment<2>(1) = (j23 + j23_cos_q3 * c3 + j23_sin_q3 * s3) * a.segment<2>(1);
+    d[0] = j1_at(q2, q3) * a[0];
+    d.segment<2>(1) = j23_at(q3) * a.segment<2>(1);
     d.tail<3>() = wrist * a.tail<3>();
     return d;
   }
