@@ -84,7 +84,8 @@ Only the recordings in --data are used (the shared RobotStudio logs, ../shared/r
     the emulated joints, with a ridge toward zero (--arm-ridge, relative to the mean diagonal of the
     normal matrix: the five J1 functions are nearly collinear over the recorded configurations).  The
     coefficients hold q2 and q3 within the recorded ranges (written with them).  With --exclude the
-    left-out cases are emulated with the shipped and the fitted coefficients (a held-out check).
+    left-out cases are emulated without the term and with the coefficients fitted without them (a
+    held-out check; --jobs applies to it, the passes emulate each run once, serially).
 The net delay (0.022 s) does not change any metric measured from the motion start and is not fitted.
 Prints the fitted values (and with --write updates the yaml in place).  Needs the staged curvetrack
 package on PYTHONPATH and bench/fidelity.py (imported from the repository).
@@ -471,15 +472,18 @@ def arm_compliance_fit(ctxs, iterations: int, max_weight: float, ridge: float, h
     v = np.zeros(18)  # 1e-3 s^2 (the normal matrix is better scaled so)
     for it in range(iterations + 1):
         set_arm(ctxs, arm_from_vector(v * 1e-3, q2_range, q3_range) if it > 0 else None)
-        groups = run_groups(ctxs, runs)
+        # One emulation per run and pass: its figures score the pass, its samples give the next fit.
+        results = [(ctx, row, F.evaluate_run(ctx, row, keep=True)) for ctx, row in runs]
+        groups: dict[str, list] = {}
+        for _, _, o in results:
+            groups.setdefault(o["speed"], []).append(o)
         meds = "  ".join(f"{sp} {np.median([r['mm_mean'] for r in rr]):.4f}" for sp, rr in sorted(groups.items(), key=lambda g: F.speed_key(g[0])))
         print(f"pass {it}: objective {score(groups, max_error_to_target=True):.3f}  (median mean mismatch {meds})", flush=True)
         if it == iterations:
             break
         normal = np.zeros((18, 18))
         rhs = np.zeros(18)
-        for ctx, row in runs:
-            o = F.evaluate_run(ctx, row, keep=True)
+        for ctx, row, o in results:
             p_rec, p_emu = o["p_rec"], o["p_emu"]
             R = arm_regressors(ctx, o["q_emu"], o["dt"], q2_range, q3_range) * 1e-3  # mm per 1e-3 s^2
             tangent = np.gradient(p_emu, axis=0)
