@@ -13,6 +13,7 @@
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --arc-exponent-only [--exponent-grid 1,1.25,1.5,1.75,2] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --tangential-softening-only [--softening-grid 0,0.05,0.1,0.15,0.2] [--softening-exponents 2,3] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --arm-compliance-only [--arm-iterations 3] [--arm-max-weight 3] [--arm-ridge 0.01] [--write]
+    python tools/calibrate_abb_profile.py --data ../shared/rsdata --lead-share-only [--share-grid 0.4,0.5,0.6,0.7,0.8,1] [--write]
 
 Every step takes --jobs N: worker processes that emulate the runs of each evaluation.
 Only the recordings in --data are used (the shared RobotStudio logs, ../shared/rsdata).  Steps:
@@ -89,6 +90,11 @@ Only the recordings in --data are used (the shared RobotStudio logs, ../shared/r
 The net delay (0.022 s) does not change any metric measured from the motion start and is not fitted.
 Prints the fitted values (and with --write updates the yaml in place).  Needs the staged curvetrack
 package on PYTHONPATH and bench/fidelity.py (imported from the repository).
+16. (--lead-share-only, on the profile as it is) servo.along_path_lead_share (the share of the
+    deflection's along-path lead that shows in the logged timing; the path's shape does not change, so
+    the path mismatch hardly moves, and a lag shows whole, so the stops' timing stays): a scan of
+    --share-grid on the median speed-profile difference (spd of bench/fidelity.py, RMS over arc length /
+    commanded speed) summed over v300..vmax.
 """
 from __future__ import annotations
 
@@ -417,6 +423,28 @@ def tangential_softening_scan(ctxs, softenings, exponents) -> dict:
                 tangential_softening_exponent=float(best["servo_tangential_softening_exponent"]))
 
 
+def lead_share_scan(ctxs, shares) -> dict:
+    """Step 16: the along-path lead share by the speed profile (the path's shape does not change; the
+    whole objective is printed too, to see the cycle times stay)."""
+    runs = [(ctx, row) for ctx in ctxs for row in F.read_index(ctx.dir) if row["speed"] in ("v300", "v500", "v1000", "v1500", "vmax")]
+    best = None
+    for share in shares:
+        for ctx in ctxs:
+            ctx.profile.servo_along_path_lead_share = share
+            ctx.controller = core.Controller(ctx.robot, ctx.tool, ctx.profile)
+        groups = run_groups(ctxs, runs)
+        order = sorted(groups.items(), key=lambda g: F.speed_key(g[0]))
+        f = sum(np.median([r["spd"] for r in rr]) / 0.01 for _, rr in order)
+        spd = "  ".join(f"{sp} {100 * np.median([r['spd'] for r in rr]):.2f}" for sp, rr in order)
+        cyc = "  ".join(f"{sp} {100 * np.median([r['cyc'] for r in rr]):.2f}" for sp, rr in order)
+        whole = score(groups, cycle_time=True, max_error_to_target=True)
+        print(f"along_path_lead_share {share:.3g}: speed-profile objective {f:.3f} (median spd % {spd}); "
+              f"whole objective {whole:.3f} (median cycle-time error % {cyc})", flush=True)
+        if best is None or f < best[0]:
+            best = (f, share)
+    return dict(along_path_lead_share=float(best[1]))
+
+
 def corner_turn_scan(ctxs, budgets, exponents) -> dict:
     settings = [{"corner_turn_speed_mm_s": A, "corner_turn_exponent": g} for A in budgets for g in exponents]
     best = profile_scan(ctxs, settings, cycle_time=True)
@@ -613,6 +641,8 @@ def main() -> int:
     ap.add_argument("--arm-iterations", type=int, default=3, help="step 15: least-squares passes")
     ap.add_argument("--arm-max-weight", type=float, default=3.0, help="step 15: weight of a run's max-error row (a run's samples: 1)")
     ap.add_argument("--arm-ridge", type=float, default=0.01, help="step 15: ridge toward zero, relative to the normal matrix's mean diagonal")
+    ap.add_argument("--lead-share-only", action="store_true", help="only step 16, on the profile as it is")
+    ap.add_argument("--share-grid", default="0.4,0.5,0.6,0.7,0.8,1", help="step 16: along-path lead shares to scan")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes emulating the runs of each evaluation")
     ap.add_argument("--exclude", default="", help="comma-separated case names left out of the fit (to check it on them)")
     args = ap.parse_args()
@@ -627,6 +657,8 @@ def main() -> int:
     if args.arm_compliance_only:
         held = [F.CaseContext(args.data / c) for c in sorted(left_out)]
         values = arm_compliance_fit(ctxs, args.arm_iterations, args.arm_max_weight, args.arm_ridge, held)
+    elif args.lead_share_only:
+        values = lead_share_scan(ctxs, grid(args.share_grid))
     elif args.arc_only:
         values = scalar_scan(ctxs, "servo_arc_compliance_s2", "arc_compliance_s2", grid(args.arc_grid), cycle_time=False)
     elif args.corner_turn_only:

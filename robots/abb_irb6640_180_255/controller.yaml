@@ -87,6 +87,10 @@ servo:
   # the second legs of the 30-degree corner cases bow sideways half as much as J1's acceleration alone
   # predicts.
   swing_inertia_radius_mm: 2090.0
+  # The share of the deflection's along-path lead (the TCP ahead of the reference, in accelerations)
+  # that shows in the logged timing; a lag (braking) shows whole, and the path's shape is the same
+  # either way.  A scan on the speed profile over arc length (step 16).
+  along_path_lead_share: 0.6
   # The arm's configuration-dependent compliance on the whole joint acceleration (s^2; calibration
   # step 15): J1 x [1, cos q2, sin q2, cos(q2+q3), sin(q2+q3)] . j1, J2/J3 (rows) from J2/J3's
   # accelerations x j23 + j23_cos_q3 cos q3 + j23_sin_q3 sin q3, J4-J6 x wrist; q2 and q3 held within
@@ -114,5 +118,6 @@ fitted: >-
   held to its target (--tangential-scale-only, 2026-12-22); the path-acceleration compliances' speed
   softening by a scan of the same objective (--tangential-softening-only, session 14, exponent 3 by the
   held-out check); the arm's configuration-dependent compliance by iterated weighted least squares of
-  the path deviation with one max-error row per v300/v500 run (--arm-compliance-only, session 15).  Geometry constants (start_factor, linear_weight,
+  the path deviation with one max-error row per v300/v500 run (--arm-compliance-only, session 15); the
+  along-path lead share by a scan on the median speed-profile difference (--lead-share-only, session 16).  Geometry constants (start_factor, linear_weight,
   corner_min_time_s, the corner turn budget, acceleration caps) measured on the logs (rsdata README and docs/emulator_model.md).

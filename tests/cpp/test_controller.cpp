@@ -437,6 +437,7 @@ ControllerProfile deflection_profile(const RobotModel& r, double w_rad_s) {
   prof.servo_coupling_window_s = 0.0;
   prof.servo_swing_inertia_radius_mm = 0.0;    // no J1 inertia-rate term
   prof.servo_arm_compliance.reset();            // no configuration-dependent arm compliance
+  prof.servo_along_path_lead_share = 1.0;       // the joints as deflected, timing included
   prof.servo_natural_frequency_rad_s.setConstant(w_rad_s);
   prof.servo_damping.setConstant(0.9);
   prof.servo_delay_s.setZero();
@@ -1287,4 +1288,96 @@ TEST(Controller, PeakBetweenFinePointsDoesNotHangOnRounding) {
       EXPECT_EQ(ctl.run(p, o).q.rows(), a.q.rows()) << L << " mm, start " << dq << " rad off";
     }
   }
+}
+
+TEST(Controller, RetimeAlongPathMovesSamplesAlongTheirOwnCoordinate) {
+  // Joints moving linearly with the sample index; sigma = the index (mm), so a target is a sample index.
+  std::vector<Vector6d> q;
+  std::vector<double> sigma;
+  for (int i = 0; i < 11; ++i) {
+    q.push_back(Vector6d::Constant(0.1 * i));
+    sigma.push_back(i);
+  }
+  // Targets on the coordinate itself: the samples unchanged.
+  const std::vector<Vector6d> same = retime_along_path(q, sigma, sigma);
+  for (int i = 0; i < 11; ++i) EXPECT_LT((same[i] - q[i]).cwiseAbs().maxCoeff(), 1e-15);
+  // Half a sample behind: interpolated between samples; the last one is kept.
+  std::vector<double> behind(11);
+  for (int i = 0; i < 11; ++i) behind[i] = i - 0.5;
+  const std::vector<Vector6d> late = retime_along_path(q, sigma, behind);
+  EXPECT_LT((late[0] - q[0]).cwiseAbs().maxCoeff(), 1e-15);  // before the first: the first
+  for (int i = 1; i < 10; ++i) EXPECT_NEAR(late[i][2], 0.1 * (i - 0.5), 1e-12);
+  EXPECT_LT((late[10] - q[10]).cwiseAbs().maxCoeff(), 1e-15);
+  // A coordinate that falls back is made non-decreasing, and a target that falls back holds the sample.
+  std::vector<double> wobbly = sigma;
+  wobbly[5] = 3.0;  // below sample 4
+  std::vector<double> back = sigma;
+  back[6] = 2.0;
+  const std::vector<Vector6d> held = retime_along_path(q, wobbly, back);
+  for (int i = 1; i < 11; ++i) EXPECT_GE(held[i][0], held[i - 1][0] - 1e-15) << "went back at " << i;
+  EXPECT_NEAR(held[6][0], held[5][0], 1e-15);
+  // Bad input is named.
+  EXPECT_CONTAINS(curvetrack::testing::message_of<InvalidInputError>([&] { retime_along_path(q, {0.0, 1.0}, sigma); }),
+                  "11 samples but 2 along-path coordinates");
+  std::vector<double> nan_target = sigma;
+  nan_target[3] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_CONTAINS(curvetrack::testing::message_of<InvalidInputError>([&] { retime_along_path(q, sigma, nan_target); }),
+                  "sample 3");
+  EXPECT_TRUE(retime_along_path({}, {}, {}).empty());
+}
+
+TEST(Controller, AlongPathLeadShareKeepsThePathAndSlowsTheFinePass) {
+  // Two 90 mm legs through an intermediate fine point at v1000: the deflection's along-path part
+  // swings from behind the reference (braking) to ahead of it (accelerating) within the pass.
+  const RobotModel r = abb();
+  ControllerProfile base = deflection_profile(r, 160.0);
+  base.servo_tangential_compliance_s2 = base.servo_compliance_s2;
+  const Program p = line_program(r, home(), {{0, 90, 0}, {0, 80, 40}}, abb_speed("v1000"), abb_zone("fine"));
+  EmulationOptions o;
+  o.tcp = true;
+  auto run = [&](double share) {
+    ControllerProfile q = base;
+    q.servo_along_path_lead_share = share;
+    return Controller(r, r.tool("paint_gun").flange_T_tcp, q).run(p, o);
+  };
+  const EmulationResult whole = run(1.0), none = run(0.0), part = run(0.6);
+  const EmulationResult kin = Controller(r, r.tool("paint_gun").flange_T_tcp, base).run(p, kinematic());
+  // The slowest TCP speed around the fine point (between 60 and 120 mm of path).
+  auto slowest_in_pass = [](const EmulationResult& res) {
+    double s = 0.0, v = 1e9;
+    for (Eigen::Index k = 1; k < res.tcp_position.rows(); ++k) {
+      s += (res.tcp_position.row(k) - res.tcp_position.row(k - 1)).norm();
+      if (s > 60.0 && s < 120.0) v = std::min(v, res.tcp_speed_mm_s[k]);
+    }
+    return v;
+  };
+  const double v_whole = slowest_in_pass(whole), v_none = slowest_in_pass(none), v_part = slowest_in_pass(part);
+  const double v_ref = slowest_in_pass(kin);
+  EXPECT_GT(v_whole, v_ref + 20.0);  // the lead after the point swings the TCP through it
+  EXPECT_LT(v_none, v_whole - 10.0);
+  EXPECT_LT(v_part, v_whole);
+  EXPECT_GT(v_part, v_none);
+  // The path keeps its shape: every sample of one lies on the other's polyline (within a chord's sag).
+  auto farthest = [](const EmulationResult& a, const EmulationResult& b) {
+    double worst = 0.0;
+    for (Eigen::Index k = 0; k < a.tcp_position.rows(); ++k) {
+      double d = 1e9;
+      for (Eigen::Index m = 1; m < b.tcp_position.rows(); ++m)
+        d = std::min(d, distance_to_segment(a.tcp_position.row(k).transpose(), b.tcp_position.row(m - 1).transpose(),
+                                            b.tcp_position.row(m).transpose()));
+      worst = std::max(worst, d);
+    }
+    return worst;
+  };
+  EXPECT_LT(farthest(none, whole), 0.01);
+  EXPECT_LT(farthest(part, whole), 0.01);
+  // A lag shows whole: the stop, and so the cycle time, are those of the deflected joints.
+  EXPECT_NEAR(none.cycle_time_s, whole.cycle_time_s, 0.0041);
+  EXPECT_LT((none.q.bottomRows<1>() - whole.q.bottomRows<1>()).cwiseAbs().maxCoeff(), 1e-12);
+  // 1 is the joints as deflected, bit for bit.
+  const EmulationResult again = run(1.0);
+  EXPECT_EQ((again.q - whole.q).cwiseAbs().maxCoeff(), 0.0);
+  // The profile names a share outside [0, 1].
+  expect_check_names(base, &ControllerProfile::servo_along_path_lead_share, {-0.1, 1.5, std::numeric_limits<double>::quiet_NaN()},
+                     "servo.along_path_lead_share");
 }

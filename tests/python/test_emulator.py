@@ -448,6 +448,31 @@ def test_arm_compliance_brings_the_runs_of_every_speed_onto_the_recordings(share
             assert a["T_emu"] == b["T_emu"], (case, run)
 
 
+def test_along_path_lead_share_brings_the_speed_profile_onto_the_recordings(shared):
+    # Only a share of the deflection's along-path lead shows in the logged timing (step 16): with all
+    # of it the MoveL cases' speed over arc length is 20-50 % further from the recorded one at
+    # v500-v1500; the path and the cycle times stay.
+    fid = _fidelity_module()
+    for case in ("movel_smooth", "movel_30_car", "movelcl_30_car"):
+        shipped, whole, rows = _shipped_and_changed(fid, shared / "rsdata" / case, servo_along_path_lead_share=1.0)
+        assert shipped.profile.servo_along_path_lead_share < 1.0
+        for run in ("v500_z10.csv", "v1000_z10.csv", "v1500_z10.csv"):
+            a, b = fid.evaluate_run(shipped, rows[run]), fid.evaluate_run(whole, rows[run])
+            assert a["spd"] < 0.85 * b["spd"], (case, run, a["spd"], b["spd"])
+            assert abs(a["mm_mean"] - b["mm_mean"]) < 0.002, (case, run)
+            assert a["T_emu"] == b["T_emu"], (case, run)
+
+
+def test_along_path_lead_share_outside_its_range_is_named(tmp_path):
+    text = (REPO / "robots" / "abb_irb6640_180_255" / "controller.yaml").read_text()
+    assert "along_path_lead_share: 0.6" in text
+    f = tmp_path / "controller.yaml"
+    for bad in ("1.5", "-0.2", "x"):
+        f.write_text(text.replace("along_path_lead_share: 0.6", f"along_path_lead_share: {bad}"))
+        with pytest.raises(ValueError, match="along_path_lead_share"):
+            core.ControllerProfile.load(str(f))
+
+
 def test_arm_compliance_block_round_trips_and_bad_blocks_are_named(abb, tmp_path):
     # The calibration tool writes the yaml block that the profile loader reads back (4 significant
     # digits); a malformed block is refused naming the key.

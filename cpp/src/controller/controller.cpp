@@ -16,6 +16,72 @@ namespace curvetrack::controller {
 
 namespace {
 constexpr double kArcFadeMm = 10.0;  // the arc term fades in / out over this much of a circle's interior
+constexpr long kAlongPathStride = 4;  // reference samples between two along-path gradients
+
+// Where each tracked sample lies along the path, and where the log shows it: the reference's arc length
+// s at the sample's time (output i is at reference time i - offset - delay) plus the deflection's
+// along-path part ds = t . J_p (q - r) / |t|^2, t = J_p dq/ds the path's tangent (J_p: the Jacobian's
+// position rows at the reference); sigma = s + ds, target = s + lead_share ds where ds > 0 (a lead),
+// s + ds where not (a lag shows whole).  The gradient
+// g = J_p^T t / |t|^2 changes slowly along the path: it is computed on every kAlongPathStride-th
+// reference sample and interpolated in between (a sample's ds then costs a dot product).
+void along_path_coordinates(const PoeKinematics& kin, const std::vector<Vector6d>& qr, const std::vector<double>& sr,
+                            const std::vector<Vector6d>& qs, long offset, double delay_samples, double lead_share,
+                            std::vector<double>& sigma, std::vector<double>& target) {
+  const long nr = static_cast<long>(qr.size());
+  // dq/ds by central differences where the reference moves; at rest the nearest moving sample's.
+  std::vector<Vector6d> dq_ds(nr, Vector6d::Zero());
+  std::vector<char> moving(nr, 0);
+  for (long k = 0; k < nr; ++k) {
+    const long a = std::max(0L, k - 1), b = std::min(nr - 1, k + 1);
+    const double ds = sr[b] - sr[a];
+    if (ds > 1e-9) {
+      dq_ds[k] = (qr[b] - qr[a]) / ds;
+      moving[k] = 1;
+    }
+  }
+  for (long k = 1; k < nr; ++k)
+    if (!moving[k] && moving[k - 1]) {
+      dq_ds[k] = dq_ds[k - 1];
+      moving[k] = 2;
+    }
+  for (long k = nr - 2; k >= 0; --k)
+    if (!moving[k] && moving[k + 1]) {
+      dq_ds[k] = dq_ds[k + 1];
+      moving[k] = 2;
+    }
+  const long ng = (nr - 1) / kAlongPathStride + 2;
+  std::vector<Vector6d> grad(ng, Vector6d::Zero());
+  for (long m = 0; m < ng; ++m) {
+    const long k = std::min(m * kAlongPathStride, nr - 1);
+    Pose T;
+    Jacobian6d J;
+    kin.fk_jacobian(qr[k], T, J);
+    const Eigen::Vector3d t = J.topRows<3>() * dq_ds[k];
+    const double t2 = t.squaredNorm();
+    // A pure reorientation has no along-path direction: nothing to move along.
+    if (t2 > 1e-12) grad[m] = J.topRows<3>().transpose() * t / t2;
+  }
+  const long ns = static_cast<long>(qs.size());
+  sigma.resize(ns);
+  target.resize(ns);
+  for (long i = 0; i < ns; ++i) {
+    const double tr = std::clamp(static_cast<double>(i - offset) - delay_samples, 0.0, static_cast<double>(nr - 1));
+    const long k0 = std::min(static_cast<long>(tr), nr - 1), k1 = std::min(k0 + 1, nr - 1);
+    const double f = tr - k0;
+    const double s = (1.0 - f) * sr[k0] + f * sr[k1];
+    const Vector6d r = (1.0 - f) * qr[k0] + f * qr[k1];
+    const double tg = tr / kAlongPathStride;
+    const long m0 = std::min(static_cast<long>(tg), ng - 1), m1 = std::min(m0 + 1, ng - 1);
+    const double fg = tg - m0;
+    // Between two gradients the second sits at the stride, or at the last sample for the final one.
+    const double span = static_cast<double>(std::min((m0 + 1) * kAlongPathStride, nr - 1) - m0 * kAlongPathStride);
+    const double w = span > 0 ? std::clamp(fg * kAlongPathStride / span, 0.0, 1.0) : 0.0;
+    const double ds = ((1.0 - w) * grad[m0] + w * grad[m1]).dot(qs[i] - r);
+    sigma[i] = s + ds;
+    target[i] = s + (ds > 0 ? lead_share : 1.0) * ds;
+  }
+}
 }  // namespace
 
 Pose program_tool(const RobotModel& robot, const Program& program) {
@@ -176,6 +242,13 @@ EmulationResult Controller::run(const Program& program, const EmulationOptions& 
       e.head<3>() = dx;
       const Vector6d dq = J.partialPivLu().solve(e);
       if (dq.allFinite()) qs[i] += dq;
+    }
+    // The logged timing along the deflected path: only a share of the deflection's along-path lead shows.
+    if (profile_.servo_model == ServoModel::Deflection && profile_.servo_along_path_lead_share < 1.0) {
+      std::vector<double> sigma, target;
+      along_path_coordinates(kin_, qr, sr, qs, offset, profile_.servo_delay_s[1] / dt_ctrl,
+                             profile_.servo_along_path_lead_share, sigma, target);
+      qs = retime_along_path(qs, std::move(sigma), target);
     }
     qr.swap(qr2);
     prims.swap(pr2);

@@ -96,6 +96,8 @@ void ControllerProfile::check() const {
     throw InvalidInputError("controller profile: servo.tangential_speed_softening must be in [0, 100]");
   if (!(servo_tangential_softening_exponent > 0 && servo_tangential_softening_exponent <= 6))
     throw InvalidInputError("controller profile: servo.tangential_softening_exponent must be in (0, 6]");
+  if (!(servo_along_path_lead_share >= 0 && servo_along_path_lead_share <= 1))
+    throw InvalidInputError("controller profile: servo.along_path_lead_share must be in [0, 1]");
   if (!(servo_arc_speed_exponent >= 0 && servo_arc_speed_exponent <= 4))
     throw InvalidInputError("controller profile: servo.arc_speed_exponent must be in [0, 4]");
   for (int j = 0; j < 6; ++j) {
@@ -240,6 +242,8 @@ ControllerProfile ControllerProfile::load(const std::string& file) {
   p.servo_arc_compliance_s2 = number(sv, "arc_compliance_s2", p.servo_arc_compliance_s2, file, "servo");
   p.servo_arc_speed_exponent = number(sv, "arc_speed_exponent", p.servo_arc_speed_exponent, file, "servo");
   p.servo_swing_inertia_radius_mm = number(sv, "swing_inertia_radius_mm", p.servo_swing_inertia_radius_mm, file, "servo");
+  p.servo_along_path_lead_share =
+      number(sv, "along_path_lead_share", p.servo_along_path_lead_share, file, "servo");
   if (const YAML::Node a = sv["arm_compliance_s2"]) {
     // j1: 5 numbers; j23, j23_cos_q3, j23_sin_q3: 2 rows of 2 numbers; wrist: a number (all s^2).
     const std::string where = file + ": servo.arm_compliance_s2";

@@ -322,4 +322,41 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
   return out;
 }
 
+std::vector<Vector6d> retime_along_path(const std::vector<Vector6d>& q, std::vector<double> sigma,
+                                        const std::vector<double>& target) {
+  const long n = static_cast<long>(q.size());
+  if (static_cast<long>(sigma.size()) != n || static_cast<long>(target.size()) != n)
+    throw InvalidInputError("retime_along_path: " + std::to_string(n) + " samples but " + std::to_string(sigma.size()) +
+                            " along-path coordinates and " + std::to_string(target.size()) + " targets");
+  for (long i = 0; i < n; ++i)
+    if (!std::isfinite(sigma[i]) || !std::isfinite(target[i]))
+      throw InvalidInputError("retime_along_path: sample " + std::to_string(i) + " has a non-finite along-path coordinate or target");
+  if (n == 0) return {};
+  for (long i = 1; i < n; ++i) sigma[i] = std::max(sigma[i], sigma[i - 1]);
+  std::vector<Vector6d> out(n);
+  double at = 0.0;  // fractional sample index of the previous output (never decreases)
+  long j = 0;       // sigma[j] < target <= sigma[j + 1] for the current target, when inside
+  for (long i = 0; i < n; ++i) {
+    const double tg = target[i];
+    double k;
+    if (tg <= sigma.front()) {
+      k = 0.0;
+    } else if (tg >= sigma.back()) {
+      k = static_cast<double>(n - 1);
+    } else {
+      // Targets mostly advance by a sample or so: walk from the previous bracket.
+      while (j > 0 && sigma[j] >= tg) --j;
+      while (j + 1 < n - 1 && sigma[j + 1] < tg) ++j;
+      const double span = sigma[j + 1] - sigma[j];
+      k = j + (span > 0 ? std::clamp((tg - sigma[j]) / span, 0.0, 1.0) : 1.0);
+    }
+    at = std::max(at, k);
+    const long a = std::min(static_cast<long>(at), n - 1), b = std::min(a + 1, n - 1);
+    const double f = at - a;
+    out[i] = f > 0 ? Vector6d((1.0 - f) * q[a] + f * q[b]) : q[a];
+  }
+  out.back() = q.back();
+  return out;
+}
+
 }  // namespace curvetrack::controller

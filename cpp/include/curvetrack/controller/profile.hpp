@@ -218,6 +218,13 @@ struct ControllerProfile {
   double servo_swing_inertia_radius_mm = 0.0;
   /// Deflection model, optional: the arm's configuration-dependent compliance (ArmCompliance).
   std::optional<ArmCompliance> servo_arm_compliance;
+  /// Deflection model: the share of the deflection's along-path lead (the TCP ahead of the reference, as
+  /// in accelerations) that shows in the logged timing; a lag (behind it, as in braking) shows whole.
+  /// 1 = the joints as deflected; 0 = an accelerating TCP passes the deflected path at the reference's
+  /// timing.  The path keeps its shape either way: only when each of its points is passed changes.
+  /// ABB logs: the recorded speed over arc length lies between the two in the accelerations, while the
+  /// stops' timing (cycle times) wants the whole lag.
+  double servo_along_path_lead_share = 1.0;
   Vector6d servo_natural_frequency_rad_s = Vector6d::Zero();
   Vector6d servo_damping = Vector6d::Ones();
   Vector6d servo_delay_s = Vector6d::Zero();

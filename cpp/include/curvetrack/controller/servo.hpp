@@ -17,6 +17,9 @@
 //    deviation finds: straight lines bow with v^2, ramps and corners push the TCP along the
 //    acceleration); the filter keeps short acceleration pulses from giving full deflection, and the
 //    reference timing passes unchanged.
+// The Deflection model's timing along its own path (ControllerProfile::servo_along_path_lead_share)
+// needs the kinematics too: Controller::run measures the along-path coordinates, retime_along_path moves
+// the samples.
 // The Deflection model's arc term (ControllerProfile::servo_arc_compliance_s2, a Cartesian bow of circle
 // interiors) needs the path geometry, which this joint-space model does not see: Controller::run adds it
 // to the tracked joints.
@@ -69,5 +72,14 @@ struct ServoResponse {
 std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r, const std::vector<double>& s_mm, double dt,
                                       const ServoResponse& servo, double settle_tol_rad, long& offset,
                                       const std::vector<double>& swing_r2_mm2 = {});
+
+/// Moves the samples of a trajectory along its own path: output sample i is `q` where its along-path
+/// coordinate `sigma_mm` reaches `target_mm[i]` (linear between samples).  sigma_mm[i] is where sample i
+/// lies along the path (any monotone measure, e.g. the reference arc length plus the deflection's
+/// along-path part); it is made non-decreasing first, and the output never goes back along the samples,
+/// so a target that falls back holds the sample.  Targets before the first sample give the first, past
+/// the last the last; the last output sample is q's last.  All three have one entry per sample.
+std::vector<Vector6d> retime_along_path(const std::vector<Vector6d>& q, std::vector<double> sigma_mm,
+                                        const std::vector<double>& target_mm);
 
 }  // namespace curvetrack::controller
