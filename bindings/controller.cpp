@@ -73,6 +73,7 @@ void init_controller(py::module_& m) {
       .def_readwrite("servo_tangential_softening_exponent", &ControllerProfile::servo_tangential_softening_exponent)
       .def_readwrite("servo_arc_speed_exponent", &ControllerProfile::servo_arc_speed_exponent)
       .def_readwrite("servo_along_path_lead_share", &ControllerProfile::servo_along_path_lead_share)
+      .def_readwrite("servo_tangential_softening_window_s", &ControllerProfile::servo_tangential_softening_window_s)
       .def_readwrite("servo_swing_inertia_radius_mm", &ControllerProfile::servo_swing_inertia_radius_mm)
       .def_readwrite("servo_arm_compliance", &ControllerProfile::servo_arm_compliance,
                      "the arm's configuration-dependent compliance (ArmCompliance) or None")

@@ -11,7 +11,7 @@
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --stop-only [--brake-grid 1.10,1.15,1.273] [--ramp-joint-grid 0,1.3,1.4,1.5] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --tangential-scale-only [--scale-grid 0.97,0.98,0.99,1] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --arc-exponent-only [--exponent-grid 1,1.25,1.5,1.75,2] [--write]
-    python tools/calibrate_abb_profile.py --data ../shared/rsdata --tangential-softening-only [--softening-grid 0,0.05,0.1,0.15,0.2] [--softening-exponents 2,3] [--write]
+    python tools/calibrate_abb_profile.py --data ../shared/rsdata --tangential-softening-only [--softening-grid 0,0.05,0.1,0.15,0.2] [--softening-exponents 2,3] [--softening-windows 0,0.05] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --arm-compliance-only [--arm-iterations 3] [--arm-max-weight 3] [--arm-ridge 0.01] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --lead-share-only [--share-grid 0.4,0.5,0.6,0.7,0.8,1] [--write]
 
@@ -67,10 +67,10 @@ Only the recordings in --data are used (the shared RobotStudio logs, ../shared/r
 13. (--arc-exponent-only, on the profile as it is) servo.arc_speed_exponent (the arc term grows as
     v^g, equal to the v^2 law at 1000 mm/s): a scan of --exponent-grid on the servo terms of the
     objective (as in step 7), all runs at v300..vmax.
-14. (--tangential-softening-only, on the profile as it is) servo.tangential_speed_softening and
-    servo.tangential_softening_exponent (the path-acceleration compliances divided by
-    1 + beta (v / 1000 mm/s)^p at the reference TCP speed v): a scan of --softening-grid x
-    --softening-exponents on the whole objective with the max-error term as in step 12 (the
+14. (--tangential-softening-only, on the profile as it is) servo.tangential_speed_softening,
+    servo.tangential_softening_exponent and servo.tangential_softening_window_s (the path-acceleration
+    compliances divided by 1 + beta (v / 1000 mm/s)^p, v the highest reference TCP speed within +- the
+    window): a scan of --softening-grid x --softening-exponents x --softening-windows on the whole objective with the max-error term as in step 12 (the
     softening trades the v1000+ stops against the v300/v500 max-error prediction), all runs at
     v300..vmax.
 15. (--arm-compliance-only, on the profile as it is) the arm's configuration-dependent compliance
@@ -415,12 +415,14 @@ def tangential_scale_scan(ctxs, scales) -> dict:
     return dict(tangential_compliance_s2=[float(v) for v in best["servo_tangential_compliance_s2"]])
 
 
-def tangential_softening_scan(ctxs, softenings, exponents) -> dict:
-    settings = [{"servo_tangential_speed_softening": b, "servo_tangential_softening_exponent": p}
-                for b in softenings for p in exponents]
+def tangential_softening_scan(ctxs, softenings, exponents, windows) -> dict:
+    settings = [{"servo_tangential_speed_softening": b, "servo_tangential_softening_exponent": p,
+                 "servo_tangential_softening_window_s": w}
+                for w in windows for b in softenings for p in exponents]
     best = profile_scan(ctxs, settings, cycle_time=True, max_error_to_target=True)
     return dict(tangential_speed_softening=float(best["servo_tangential_speed_softening"]),
-                tangential_softening_exponent=float(best["servo_tangential_softening_exponent"]))
+                tangential_softening_exponent=float(best["servo_tangential_softening_exponent"]),
+                tangential_softening_window_s=float(best["servo_tangential_softening_window_s"]))
 
 
 def lead_share_scan(ctxs, shares) -> dict:
@@ -637,6 +639,7 @@ def main() -> int:
     ap.add_argument("--tangential-softening-only", action="store_true", help="only step 14, on the profile as it is")
     ap.add_argument("--softening-grid", default="0,0.05,0.1,0.15,0.2", help="step 14: softenings beta of the path-acceleration compliances")
     ap.add_argument("--softening-exponents", default="3", help="step 14: powers p of the speed to scan")
+    ap.add_argument("--softening-windows", default="0.05", help="step 14: windows (s) of the softening's speed (its highest within +- the window; 0 = the sample's own)")
     ap.add_argument("--arm-compliance-only", action="store_true", help="only step 15, on the profile as it is")
     ap.add_argument("--arm-iterations", type=int, default=3, help="step 15: least-squares passes")
     ap.add_argument("--arm-max-weight", type=float, default=3.0, help="step 15: weight of a run's max-error row (a run's samples: 1)")
@@ -669,7 +672,8 @@ def main() -> int:
     elif args.arc_exponent_only:
         values = scalar_scan(ctxs, "servo_arc_speed_exponent", "arc_speed_exponent", grid(args.exponent_grid), cycle_time=False)
     elif args.tangential_softening_only:
-        values = tangential_softening_scan(ctxs, grid(args.softening_grid), grid(args.softening_exponents))
+        values = tangential_softening_scan(ctxs, grid(args.softening_grid), grid(args.softening_exponents),
+                                           grid(args.softening_windows))
     elif args.stop_only:
         values = stop_scan(ctxs, grid(args.brake_grid), grid(args.ramp_joint_grid))
     elif args.tangential_scale_only:

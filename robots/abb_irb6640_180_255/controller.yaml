@@ -67,8 +67,9 @@ servo:
   # x 0.98 of step 5's fit since the shorter stops (step 12: 0.97 / 0.98 / 0.99 / 1.0, the max-error
   # prediction held to its 0.1 mm target).
   tangential_compliance_s2: [0.0005112, 0.0003529, 0.0001648, 7.369e-05, 7.342e-05, 0.0003737]
-  tangential_speed_softening: 0.065    # C_t / (1 + this (v / 1 m/s)^3): path-acceleration part, step 14
+  tangential_speed_softening: 0.05     # C_t / (1 + this (v / 1 m/s)^3): path-acceleration part, step 14
   tangential_softening_exponent: 3.0   # chosen on held-out fits (docs/emulator_model.md); 2 fits better in-sample
+  tangential_softening_window_s: 0.05  # v = the highest reference TCP speed within +- this (step 14, session 16)
   natural_frequency_rad_s: [164.3, 164.3, 164.3, 164.3, 164.3, 164.3]
   damping: 1.16
   delay_s: 0.022

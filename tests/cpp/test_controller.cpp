@@ -433,6 +433,7 @@ ControllerProfile deflection_profile(const RobotModel& r, double w_rad_s) {
   prof.servo_tangential_compliance_s2.reset();  // one compliance for the whole acceleration
   prof.servo_tangential_speed_softening = 0.0;
   prof.servo_tangential_softening_exponent = 2.0;
+  prof.servo_tangential_softening_window_s = 0.0;
   prof.servo_compliance_matrix_s2.reset();       // per joint
   prof.servo_coupling_window_s = 0.0;
   prof.servo_swing_inertia_radius_mm = 0.0;    // no J1 inertia-rate term
@@ -882,6 +883,22 @@ TEST(Controller, TangentialSofteningDividesThePathAccelerationPartByAPowerOfTheS
     // At 2.5 m/s the path-acceleration part is less than half of the unsoftened one.
     EXPECT_LT(soft.back().cwiseAbs().maxCoeff(), 0.5 * plain.back().cwiseAbs().maxCoeff());
   }
+  // With a window the speed is the highest within +- the window: here, speeding up all along, the one
+  // five samples (20 ms) later, up to the last interior sample.
+  {
+    ServoResponse sv = softened(tangential, 3.0);
+    sv.tangential_softening_window_s = 0.02;
+    const std::vector<Vector6d> soft = deflection(sv), own = deflection(softened(tangential, 3.0));
+    double worst = 0.0, lower = 0.0;
+    for (std::size_t i = 0; i < plain.size(); ++i) {
+      const std::size_t k = i + 1, m = std::min(k + 5, s_mm.size() - 2);
+      const double v_m_s = (s_mm[m + 1] - s_mm[m - 1]) / (2.0 * dt) * 1e-3;
+      worst = std::max(worst, (soft[i] - plain[i] / (1.0 + beta * std::pow(v_m_s, 3.0))).cwiseAbs().maxCoeff());
+      lower = std::max(lower, (own[i] - soft[i]).cwiseAbs().maxCoeff());
+    }
+    EXPECT_LT(worst, 1e-9 * plain.back().cwiseAbs().maxCoeff());
+    EXPECT_GT(lower, 1e-6);  // softer than with the sample's own speed
+  }
   // The curvature part (C only) does not soften.
   ServoResponse curvature = tangential;
   curvature.compliance_s2.setConstant(3e-4);
@@ -900,6 +917,8 @@ TEST(Controller, TangentialSofteningDividesThePathAccelerationPartByAPowerOfTheS
                      "servo.tangential_speed_softening");
   expect_check_names(prof, &ControllerProfile::servo_tangential_softening_exponent, {0.0, 7.0, std::numeric_limits<double>::quiet_NaN()},
                      "servo.tangential_softening_exponent");
+  expect_check_names(prof, &ControllerProfile::servo_tangential_softening_window_s, {-0.01, 2.0, std::numeric_limits<double>::quiet_NaN()},
+                     "servo.tangential_softening_window_s");
 }
 
 TEST(Controller, SwingInertiaRateAddsTheCoriolisPartOfJ1sTorque) {

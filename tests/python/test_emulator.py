@@ -448,6 +448,23 @@ def test_arm_compliance_brings_the_runs_of_every_speed_onto_the_recordings(share
             assert a["T_emu"] == b["T_emu"], (case, run)
 
 
+def test_softening_window_brings_the_fast_runs_onto_the_recordings(shared):
+    # The path-acceleration compliance softened by the highest speed within +-50 ms (step 14, session
+    # 16) against the sample's own speed (beta 0.065 as before it): the vmax runs of the smooth and
+    # 30-degree cases 6-15 % closer to the recorded path, v500 within 1 %, the timing the same.
+    fid = _fidelity_module()
+    for case in ("movel_smooth", "movec_smooth", "movelcl_30_car", "movel_30_car"):
+        shipped, own, rows = _shipped_and_changed(fid, shared / "rsdata" / case, servo_tangential_softening_window_s=0.0,
+                                                  servo_tangential_speed_softening=0.065)
+        assert shipped.profile.servo_tangential_softening_window_s > 0
+        for run in ("vmax_z10.csv", "vmax_fine.csv"):
+            a, b = fid.evaluate_run(shipped, rows[run]), fid.evaluate_run(own, rows[run])
+            assert a["mm_mean"] < 0.95 * b["mm_mean"], (case, run, a["mm_mean"], b["mm_mean"])
+            assert a["T_emu"] == b["T_emu"], (case, run)
+        a, b = fid.evaluate_run(shipped, rows["v500_z10.csv"]), fid.evaluate_run(own, rows["v500_z10.csv"])
+        assert abs(a["mm_mean"] - b["mm_mean"]) < 0.01 * b["mm_mean"], case
+
+
 def test_along_path_lead_share_brings_the_speed_profile_onto_the_recordings(shared):
     # Only a share of the deflection's along-path lead shows in the logged timing (step 16): with all
     # of it the MoveL cases' speed over arc length is 20-50 % further from the recorded one at

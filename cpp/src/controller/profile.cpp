@@ -96,6 +96,8 @@ void ControllerProfile::check() const {
     throw InvalidInputError("controller profile: servo.tangential_speed_softening must be in [0, 100]");
   if (!(servo_tangential_softening_exponent > 0 && servo_tangential_softening_exponent <= 6))
     throw InvalidInputError("controller profile: servo.tangential_softening_exponent must be in (0, 6]");
+  if (!(servo_tangential_softening_window_s >= 0 && servo_tangential_softening_window_s <= 1))
+    throw InvalidInputError("controller profile: servo.tangential_softening_window_s must be in [0, 1] s");
   if (!(servo_along_path_lead_share >= 0 && servo_along_path_lead_share <= 1))
     throw InvalidInputError("controller profile: servo.along_path_lead_share must be in [0, 1]");
   if (!(servo_arc_speed_exponent >= 0 && servo_arc_speed_exponent <= 4))
@@ -238,6 +240,8 @@ ControllerProfile ControllerProfile::load(const std::string& file) {
       number(sv, "tangential_speed_softening", p.servo_tangential_speed_softening, file, "servo");
   p.servo_tangential_softening_exponent =
       number(sv, "tangential_softening_exponent", p.servo_tangential_softening_exponent, file, "servo");
+  p.servo_tangential_softening_window_s =
+      number(sv, "tangential_softening_window_s", p.servo_tangential_softening_window_s, file, "servo");
   p.servo_coupling_window_s = number(sv, "coupling_window_s", p.servo_coupling_window_s, file, "servo");
   p.servo_arc_compliance_s2 = number(sv, "arc_compliance_s2", p.servo_arc_compliance_s2, file, "servo");
   p.servo_arc_speed_exponent = number(sv, "arc_speed_exponent", p.servo_arc_speed_exponent, file, "servo");

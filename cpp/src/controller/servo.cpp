@@ -14,6 +14,7 @@ ServoResponse ServoResponse::of(const ControllerProfile& p) {
   s.tangential_compliance_s2 = p.servo_tangential_compliance_s2;
   s.tangential_speed_softening = p.servo_tangential_speed_softening;
   s.tangential_softening_exponent = p.servo_tangential_softening_exponent;
+  s.tangential_softening_window_s = p.servo_tangential_softening_window_s;
   s.compliance_matrix_s2 = p.servo_compliance_matrix_s2;
   s.coupling_window_s = p.servo_coupling_window_s;
   s.swing_inertia_radius_mm = p.servo_swing_inertia_radius_mm;
@@ -112,7 +113,8 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
   // second differences on the sample grid), each joint's through its own filter, and the deflection is
   // the compliance times the filtered acceleration.  With a tangential compliance a is split into the
   // path-acceleration part q' s'' (q' = dq/ds, s'' from the arc length samples), deflecting with C_t
-  // (divided by 1 + softening (s' / 1000 mm/s)^exponent), and the rest (the joint path's curvature at speed),
+  // (divided by 1 + softening (s' / 1000 mm/s)^exponent, s' the reference speed of the sample or the
+  // highest within +- the softening window), and the rest (the joint path's curvature at speed),
   // deflecting with C.  With a coupled matrix the
   // curvature part is split once more: its slow component over +- coupling_window (the steady load of
   // plateaus and arcs) deflects with the matrix, the rest (corner pulses) with the per-joint C; a zero
@@ -130,6 +132,7 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
   const Vector6d Ct = split ? *sv.tangential_compliance_s2 : Vector6d::Zero();
   const double softening = split ? sv.tangential_speed_softening : 0.0;
   const double softening_exponent = sv.tangential_softening_exponent;
+  const long softening_window = softening > 0 ? std::lround(sv.tangential_softening_window_s / dt) : 0;
   const Matrix6d Cm = coupled ? *sv.compliance_matrix_s2 : Matrix6d::Zero();
   // The arm compliance deflects with the whole acceleration, through a bank of its own.
   const ArmCompliance* arm = deflection && sv.arm_compliance ? &*sv.arm_compliance : nullptr;
@@ -139,6 +142,18 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
     if (split) tang.assign(n, Vector6d::Zero());
     if (arm) total.assign(n, Vector6d::Zero());
     auto s_at = [&](long k) { return k < pad ? 0.0 : s_in[k - pad]; };
+    // The softening's speed (m/s) per sample: the reference TCP speed, or its highest value within the
+    // window (a running maximum over a short window: a plain scan is cheap enough).
+    std::vector<double> soft_speed;
+    if (softening > 0) {
+      std::vector<double> v(n, 0.0);
+      for (long k = 1; k + 1 < n; ++k) v[k] = (s_at(k + 1) - s_at(k - 1)) / (2.0 * dt) * 1e-3;
+      soft_speed = v;
+      if (softening_window > 0)
+        for (long k = 1; k + 1 < n; ++k)
+          for (long m = std::max(1L, k - softening_window); m <= std::min(n - 2, k + softening_window); ++m)
+            soft_speed[k] = std::max(soft_speed[k], v[m]);
+    }
     for (long k = 1; k + 1 < n; ++k) {
       const Vector6d a = (r[k + 1] - 2.0 * r[k] + r[k - 1]) / (dt * dt);
       if (arm) total[k] = a;
@@ -154,7 +169,7 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
       // The softening scales the filter's input: the same as scaling C_t sample by sample, before the
       // filter spreads it.
       if (softening > 0) {
-        const double v_m_s = ds / (2.0 * dt) * 1e-3;
+        const double v_m_s = soft_speed[k];
         tang[k] /= 1.0 + softening * (softening_exponent == 2.0 ? v_m_s * v_m_s : std::pow(v_m_s, softening_exponent));
       }
     }

@@ -189,6 +189,11 @@ struct ControllerProfile {
   double servo_tangential_speed_softening = 0.0;
   /// The softening's power of the speed (> 0).
   double servo_tangential_softening_exponent = 2.0;
+  /// Deflection model with a softening: its speed v is the highest reference TCP speed within +- this
+  /// (s) of the sample (0 = the sample's own).  ABB logs: the stops from high speed deflect less per unit
+  /// of path acceleration than the slow ones from the first samples of their braking on, and so do the
+  /// ends of the starts.
+  double servo_tangential_softening_window_s = 0.0;
   /// Deflection model, optional: a symmetric 6x6 compliance (s^2) coupling the joints, for the curvature
   /// part of the acceleration (all of it without a tangential compliance), or with a coupling window
   /// for its slow component.  ABB logs: constant-speed arcs bow 1.6-1.9x more than the per-joint model

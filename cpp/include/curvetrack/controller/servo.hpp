@@ -43,6 +43,9 @@ struct ServoResponse {
   /// the reference TCP speed v (0 = off).
   double tangential_speed_softening = 0.0;
   double tangential_softening_exponent = 2.0;
+  /// The softening's speed: the highest reference TCP speed within +- this (s) of the sample (0 = the
+  /// sample's own).
+  double tangential_softening_window_s = 0.0;
   /// Deflection: a coupled (symmetric) compliance for the curvature part (with a window: its slow
   /// component; compliance_s2 the rest).
   std::optional<Matrix6d> compliance_matrix_s2;
