@@ -22,9 +22,9 @@ constexpr long kAlongPathStride = 4;  // reference samples between two along-pat
 // s at the sample's time (output i is at reference time i - offset - delay) plus the deflection's
 // along-path part ds = t . J_p (q - r) / |t|^2, t = J_p dq/ds the path's tangent (J_p: the Jacobian's
 // position rows at the reference); sigma = s + ds, target = s + lead_share ds where ds > 0 (a lead),
-// s + ds where not (a lag shows whole).  The gradient
-// g = J_p^T t / |t|^2 changes slowly along the path: it is computed on every kAlongPathStride-th
-// reference sample and interpolated in between (a sample's ds then costs a dot product).
+// s + ds where not (a lag shows whole).  The gradient g = J_p^T t / |t|^2 changes slowly along the
+// path: it is computed on every kAlongPathStride-th reference sample and interpolated in between (a
+// sample's ds then costs a dot product).
 void along_path_coordinates(const PoeKinematics& kin, const std::vector<Vector6d>& qr, const std::vector<double>& sr,
                             const std::vector<Vector6d>& qs, long offset, double delay_samples, double lead_share,
                             std::vector<double>& sigma, std::vector<double>& target) {
