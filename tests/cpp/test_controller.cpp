@@ -1396,6 +1396,16 @@ TEST(Controller, AlongPathLeadShareKeepsThePathAndSlowsTheFinePass) {
   // 1 is the joints as deflected, bit for bit.
   const EmulationResult again = run(1.0);
   EXPECT_EQ((again.q - whole.q).cwiseAbs().maxCoeff(), 0.0);
+  // Joint moves too (their path parameter is not the TCP's arc length): finite, ending on the target.
+  {
+    Pose T1;
+    const Program jc = joint_move_and_circle(r, abb_zone("fine"), &T1);
+    ControllerProfile q = base;
+    q.servo_along_path_lead_share = 0.0;
+    const EmulationResult res = Controller(r, r.tool("paint_gun").flange_T_tcp, q).run(jc, o);
+    EXPECT_TRUE(res.q.allFinite());
+    EXPECT_LT((res.tcp_position.bottomRows<1>().transpose() - shifted(T1, {0, 200, 0}).translation()).norm(), 1e-3);
+  }
   // The profile names a share outside [0, 1].
   expect_check_names(base, &ControllerProfile::servo_along_path_lead_share, {-0.1, 1.5, std::numeric_limits<double>::quiet_NaN()},
                      "servo.along_path_lead_share");
