@@ -374,17 +374,27 @@ def servo_split_fit(ctxs, evals: int, start: np.ndarray | None = None) -> dict:
                 tangential_compliance_s2=[float(v) for v in t0 * np.exp(res.x[6:])])
 
 
+def scan_runs(ctxs) -> list:
+    """The runs the scans emulate: every case's runs at v300..vmax."""
+    return [(ctx, row) for ctx in ctxs for row in F.read_index(ctx.dir) if row["speed"] in ("v300", "v500", "v1000", "v1500", "vmax")]
+
+
+def emulate_setting(ctxs, runs, setting: dict) -> dict:
+    """Sets `setting` (profile attribute -> value) on every case's profile and emulates `runs` with it."""
+    for ctx in ctxs:
+        for attr, value in setting.items():
+            setattr(ctx.profile, attr, value)
+        ctx.controller = core.Controller(ctx.robot, ctx.tool, ctx.profile)
+    return run_groups(ctxs, runs)
+
+
 def profile_scan(ctxs, settings: list[dict], cycle_time: bool, max_error_to_target: bool = False) -> dict:
     """Emulates all runs at v300..vmax with each of `settings` (profile attribute -> value) and returns
     the best one by the objective (with or without its cycle-time terms)."""
-    runs = [(ctx, row) for ctx in ctxs for row in F.read_index(ctx.dir) if row["speed"] in ("v300", "v500", "v1000", "v1500", "vmax")]
+    runs = scan_runs(ctxs)
     best = None
     for setting in settings:
-        for ctx in ctxs:
-            for attr, value in setting.items():
-                setattr(ctx.profile, attr, value)
-            ctx.controller = core.Controller(ctx.robot, ctx.tool, ctx.profile)
-        groups = run_groups(ctxs, runs)
+        groups = emulate_setting(ctxs, runs, setting)
         f = score(groups, cycle_time=cycle_time, max_error_to_target=max_error_to_target)
         meds = "  ".join(f"{sp} {np.median([r['mm_mean'] for r in rr]):.4f}" for sp, rr in sorted(groups.items(), key=lambda g: F.speed_key(g[0])))
         label = ", ".join(f"{a} {v:.4g}" if np.ndim(v) == 0 else f"{a} [{', '.join(f'{x:.4g}' for x in v)}]"
@@ -428,13 +438,10 @@ def tangential_softening_scan(ctxs, softenings, exponents, windows) -> dict:
 def lead_share_scan(ctxs, shares) -> dict:
     """Step 16: the along-path lead share by the speed profile (the path's shape does not change; the
     whole objective is printed too, to see the cycle times stay)."""
-    runs = [(ctx, row) for ctx in ctxs for row in F.read_index(ctx.dir) if row["speed"] in ("v300", "v500", "v1000", "v1500", "vmax")]
+    runs = scan_runs(ctxs)
     best = None
     for share in shares:
-        for ctx in ctxs:
-            ctx.profile.servo_along_path_lead_share = share
-            ctx.controller = core.Controller(ctx.robot, ctx.tool, ctx.profile)
-        groups = run_groups(ctxs, runs)
+        groups = emulate_setting(ctxs, runs, {"servo_along_path_lead_share": share})
         order = sorted(groups.items(), key=lambda g: F.speed_key(g[0]))
         f = sum(np.median([r["spd"] for r in rr]) / 0.01 for _, rr in order)
         spd = "  ".join(f"{sp} {100 * np.median([r['spd'] for r in rr]):.2f}" for sp, rr in order)
