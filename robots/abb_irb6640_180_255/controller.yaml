@@ -52,6 +52,10 @@ blend:
   corner_turn_exponent: 0.3            # z10 / z20 / z50 / z100 / z200 at v1000..vmax alike (v ~ zone^0.3):
                                        # 2 v sin(theta/2) <= 300 (L / 10 mm)^0.3; step 8's scan optimum
                                        # with the dip floor (260 / 300 / 340: 15.81 / 15.38 / 15.63)
+  orientation_turn_rate_deg_s: 20.0    # measured: where the rotation rate jumps by dk (deg/mm), v dk <= 20 + 0.88 w
+  orientation_turn_rate_per_mm_deg_s: 0.88  # deg/s, w the orientation window's half-width (mm): movel_30_ori and
+                                       # the blade's first junction pass at v dk ~ 19-24 / 32-35 / 43-52 deg/s
+                                       # for z1 / z10 / z20 at v1000..vmax alike (docs/emulator_model.md)
   circle_path_frame: false             # RobotStudio runs: ObjectFrame (PathFrame on the real robot)
 servo:
   # Deflection model: logged joints = reference + C_j x (joint acceleration of the reference through a
@@ -120,5 +124,6 @@ fitted: >-
   softening by a scan of the same objective (--tangential-softening-only, session 14, exponent 3 by the
   held-out check); the arm's configuration-dependent compliance by iterated weighted least squares of
   the path deviation with one max-error row per v300/v500 run (--arm-compliance-only, session 15); the
-  along-path lead share by a scan on the median speed-profile difference (--lead-share-only, session 16).  Geometry constants (start_factor, linear_weight,
+  along-path lead share by a scan on the median speed-profile difference (--lead-share-only, session 16);
+  the orientation turn budget measured on movel_30_ori and the blade's first junction (session 17).  Geometry constants (start_factor, linear_weight,
   corner_min_time_s, the corner turn budget, acceleration caps) measured on the logs (rsdata README and docs/emulator_model.md).

@@ -699,6 +699,52 @@ TEST(Controller, CornerTurnBudgetSetsTheDipByTurnAngleAndCornerLength) {
   EXPECT_THROW(prof.check(), InvalidInputError);
 }
 
+TEST(Controller, OrientationTurnBudgetSlowsJunctionsWhereTheRotationRateJumps) {
+  // Two collinear 400 mm MoveL legs at v1500: the tool turns 10 deg about base x along the first and
+  // 10 deg about base z along the second, so the position path is straight and the rotation rate
+  // (0.025 deg/mm) turns by 90 deg at the junction: dk = 0.025 sqrt(2) deg/mm.  In the middle of the
+  // corner the speed is at most (20 + 0.88 w) deg/s / dk, w = 1.02 x pzone_ori (15 mm at z10, 30 at z20).
+  const RobotModel r = abb();
+  ControllerProfile prof = turn_budget_only_profile(r);
+  prof.orientation_turn_rate_deg_s = 20.0;
+  prof.orientation_turn_rate_per_mm_deg_s = 0.88;
+  Kinematics kin(r, "paint_gun");
+  const Pose T0 = kin.fk(home());
+  auto turned = [&](const Eigen::Vector3d& d, const Eigen::Matrix3d& R) {
+    Pose T = shifted(T0, d);
+    T.linear() = R * T0.linear();
+    return T;
+  };
+  const double a = 10.0 * M_PI / 180.0;
+  const Eigen::Matrix3d R1 = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Matrix3d R2 = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix() * R1;
+  auto slowest_junction_speed = [&](const ControllerProfile& pr, const char* zone) {
+    Program p;
+    p.robot = r.name();
+    p.tool = "paint_gun";
+    p.start_joints_rad = home();
+    p.primitives.push_back(Primitive::move_l(Target::from_pose(turned({0, 400, 0}, R1)), abb_speed("v1500"), abb_zone(zone)));
+    p.primitives.push_back(Primitive::move_l(Target::from_pose(turned({0, 800, 0}, R2)), abb_speed("v1500"), abb_zone("fine")));
+    const EmulationResult res = Controller(r, r.tool("paint_gun").flange_T_tcp, pr).run(p, kinematic());
+    const Eigen::Vector3d w = T0.translation() + Eigen::Vector3d(0, 400, 0);
+    double v = 1e9;
+    for (Eigen::Index k = 0; k < res.tcp_position.rows(); ++k)
+      if ((res.tcp_position.row(k).transpose() - w).norm() < 60.0) v = std::min(v, res.tcp_speed_mm_s[k]);
+    return v;
+  };
+  const double dk = 0.025 * std::sqrt(2.0);
+  const double v10 = (20.0 + 0.88 * 1.02 * 15.0) / dk, v20 = (20.0 + 0.88 * 1.02 * 30.0) / dk;  // 947, 1326 mm/s
+  EXPECT_NEAR(slowest_junction_speed(prof, "z10"), v10, 0.03 * v10);
+  EXPECT_NEAR(slowest_junction_speed(prof, "z20"), v20, 0.03 * v20);
+  // Off (the FANUC profile, the default), the straight junction is not slowed.
+  ControllerProfile off = prof;
+  off.orientation_turn_rate_deg_s = 0.0;
+  EXPECT_GT(slowest_junction_speed(off, "z10"), 1450.0);
+  expect_check_names(prof, &ControllerProfile::orientation_turn_rate_deg_s, {-1.0, std::numeric_limits<double>::quiet_NaN()},
+                     "orientation_turn_rate_deg_s");
+  expect_check_names(prof, &ControllerProfile::orientation_turn_rate_per_mm_deg_s, {-0.1}, "orientation_turn_rate_per_mm_deg_s");
+}
+
 TEST(Controller, ShallowCornerDipsRampOverTheDipFloorOfTheirTopSpeed) {
   // A 30 degree z20 corner at v1000 whose only limit is the turn budget (~885 mm/s): a dip of ~12 %.
   // The ramp law alone plans it as a change of half the top speed and brakes in ~0.02 s; the floor

@@ -154,7 +154,9 @@ def test_ramp_runout_follows_the_profile_and_the_job_retries_its_fastest_form(ab
 
 def test_job_lengthens_the_run_outs_while_the_speed_they_allow_keeps_rising(abb, monkeypatch):
     # A speed found with given run-outs is capped by them: the job retries with run-outs for the new
-    # speed while that goes faster and the run-outs grow by more than 10 %, at most three times.
+    # speed while that goes faster and the run-outs grow by more than 10 %, at most three times.  5 mm
+    # MoveL: the 10 mm ones slow at their junctions' rotation-rate jumps (orientation turn budget) below
+    # the speed their run-outs allow, so no retry goes faster there.
     asked = []
 
     def ramp_stand_in(robot, tool, speed_mm_s, margin=1.2):
@@ -163,9 +165,9 @@ def test_job_lengthens_the_run_outs_while_the_speed_they_allow_keeps_rising(abb,
 
     monkeypatch.setattr(pipeline, "ramp_runout_mm", ramp_stand_in)
     job = pipeline.run_job(abb, ct.builtin_curve("curve1", points=3000), generations=3, primitives="movel",
-                           segment_length_mm=10.0, extension_mm=20.0, tolerance_mm_s=25.0)
+                           segment_length_mm=5.0, extension_mm=20.0, tolerance_mm_s=25.0)
     first, retries = job.forms[0], job.forms[1:]
-    assert 2 <= len(retries) <= 3  # here: 87 mm, faster, then 103 mm for that speed
+    assert 2 <= len(retries) <= 3  # here: 40 mm, faster, then 58 mm for that speed
     assert [r.runout_mm for r in retries] == [round(60.0 * (v / 500.0) ** 2) for v in asked[:len(retries)]]
     assert all(r.segment_length_mm == first.segment_length_mm for r in retries)
     speeds = [f.speed.speed_mm_s for f in job.forms]

@@ -326,6 +326,42 @@ def test_corner_turn_budget_reproduces_the_recorded_30_degree_corners(shared):
         assert a["T_emu"] > b["T_emu"]  # the budget only slows corners down
 
 
+def test_orientation_turn_budget_slows_the_junctions_the_recordings_slow(shared):
+    # Where the rotation rate jumps (movel_30_ori: a straight path whose rotation axis turns by 30 deg;
+    # the blade's first MoveC junction) the recordings slow to v dk ~ 33-35 deg/s at z10, at v1000..vmax
+    # alike; without the budget nothing slows the emulator there (the blade's junction passes at ~960
+    # mm/s against ~720 recorded) and these runs' mean path mismatch is 15-27 % higher.
+    fid = _fidelity_module()
+    import json
+
+    def slowest_near(p, point, dt):
+        v = np.convolve(np.linalg.norm(np.gradient(p, dt, axis=0), axis=1), np.ones(5) / 5, "same")
+        return v[np.linalg.norm(p - point, axis=1) < 40.0].min()
+
+    for case, runs in (("movel_30_ori", ("vmax_z10.csv",)),
+                       ("blade", ("v1000_z10.csv", "v1500_z10.csv", "vmax_z10.csv", "vmax_z20.csv"))):
+        shipped, without, rows = _shipped_and_changed(fid, shared / "rsdata" / case, orientation_turn_rate_deg_s=0.0)
+        assert shipped.profile.orientation_turn_rate_deg_s > 0
+        junction = np.array(json.loads((shared / "rsdata" / case / "program.json").read_text())["primitives"][1]["target"]["position_mm"])
+        for run in runs:
+            a = fid.evaluate_run(shipped, rows[run], keep=True)
+            b = fid.evaluate_run(without, rows[run], keep=True)
+            assert a["mm_mean"] < 0.9 * b["mm_mean"], (case, run, a["mm_mean"], b["mm_mean"])
+            v_rec, v_a, v_b = (slowest_near(o, junction, 0.004) for o in (a["p_rec"], a["p_emu"], b["p_emu"]))
+            assert abs(v_a - v_rec) < 0.1 * v_rec, (case, run, v_a, v_rec)
+            assert v_b > v_a + 0.1 * v_rec, (case, run, v_b, v_a)
+
+
+def test_orientation_turn_budget_outside_its_range_is_named(tmp_path):
+    text = (REPO / "robots" / "abb_irb6640_180_255" / "controller.yaml").read_text()
+    assert "orientation_turn_rate_deg_s: 20.0" in text
+    f = tmp_path / "controller.yaml"
+    for key, bad in (("orientation_turn_rate_deg_s: 20.0", "-5.0"), ("orientation_turn_rate_per_mm_deg_s: 0.88", "nan")):
+        f.write_text(text.replace(key, key.split(":")[0] + ": " + bad))
+        with pytest.raises(ValueError, match=key.split(":")[0]):
+            core.ControllerProfile.load(str(f))
+
+
 def test_dip_ramp_floor_gives_the_recorded_corner_dips_their_width(shared):
     # The recorded 30-degree corner dips ramp for ~0.1 s per m/s of plateau speed each way however
     # shallow they are (12 % at v1000 z20).  Planned by their speed change alone they brake in

@@ -476,6 +476,18 @@ Path::Path(const PoeKinematics& kin, const ControllerProfile& profile, const Vec
       sp.s1 = s;
       if (profile.corner_min_time_s > 0)
         corner_caps_.push_back({0.5 * (sp.s0 + sp.s1), (sp.s1 - sp.s0) / profile.corner_min_time_s});
+      if (profile.orientation_turn_rate_deg_s > 0 && sp.kind == PathSpan::Kind::CartesianBlend) {
+        // The junction's orientation window, if its rotation rate jumps there (windows sorted by sigma_w).
+        const double sigma_w = p.sigma0 + p.length;
+        const auto ob = std::lower_bound(ori_blends_.begin(), ori_blends_.end(), sigma_w - 1e-9,
+                                         [](const OrientationBlend& b, double v) { return b.sigma_w < v; });
+        if (ob != ori_blends_.end() && std::abs(ob->sigma_w - sigma_w) < 1e-9) {
+          const double dk = (ob->g_out - ob->g_in).norm();  // rad/mm
+          const double rate = (profile.orientation_turn_rate_deg_s + profile.orientation_turn_rate_per_mm_deg_s * ob->half_width) *
+                              M_PI / 180.0;  // rad/s
+          if (dk > 1e-12) corner_caps_.push_back({0.5 * (sp.s0 + sp.s1), rate / dk});
+        }
+      }
       if (profile.corner_turn_speed_mm_s > 0 && sp.kind == PathSpan::Kind::CartesianBlend) {
         const Eigen::Vector3d t0 = sp.node_dp.front().normalized(), t1 = sp.node_dp.back().normalized();
         const double turn = (t1 - t0).norm();  // 2 sin(theta / 2)

@@ -149,6 +149,14 @@ struct ControllerProfile {
   /// curvature (v ~ z^0.5) or corner-time (v ~ z) limit.
   double corner_turn_speed_mm_s = 0.0;
   double corner_turn_exponent = 0.3;
+  /// Orientation turn budget of a junction whose rotation rate (rad/mm of path) jumps by dk (deg/s;
+  /// 0 = no such limit): in the middle of its corner path the angular-velocity change v dk is at most
+  /// orientation_turn_rate_deg_s + orientation_turn_rate_per_mm_deg_s * w, w the half-width of the
+  /// junction's orientation window (mm).  ABB logs: a 30 deg turn of the rotation axis at 0.045 deg/mm
+  /// (movel_30_ori) and the blade's first MoveC junction (0.048 deg/mm) pass at v dk of about 19-24 /
+  /// 32-35 / 43-52 deg/s for z1 / z10 / z20 at v1000..vmax alike, linear in the window (not a power).
+  double orientation_turn_rate_deg_s = 0.0;
+  double orientation_turn_rate_per_mm_deg_s = 0.0;
   /// MoveC orientation: false = ObjectFrame (slerp start -> end by arc fraction, RobotStudio runs),
   /// true = PathFrame (relative to the circle's path frame, RAPID default on the real robot).
   bool circle_path_frame = false;
