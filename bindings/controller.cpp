@@ -51,6 +51,7 @@ void init_controller(py::module_& m) {
       .def_readwrite("corner_min_time_s", &ControllerProfile::corner_min_time_s)
       .def_readwrite("corner_turn_speed_mm_s", &ControllerProfile::corner_turn_speed_mm_s)
       .def_readwrite("corner_turn_exponent", &ControllerProfile::corner_turn_exponent)
+      .def_readwrite("corner_turn_angle_exponent", &ControllerProfile::corner_turn_angle_exponent)
       .def_readwrite("orientation_turn_rate_deg_s", &ControllerProfile::orientation_turn_rate_deg_s)
       .def_readwrite("orientation_turn_rate_per_mm_deg_s", &ControllerProfile::orientation_turn_rate_per_mm_deg_s)
       .def_readwrite("fine_pass_speed_fraction", &ControllerProfile::fine_pass_speed_fraction)

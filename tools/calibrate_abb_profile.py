@@ -5,7 +5,7 @@
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --servo-split-only [--split-evals 600] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --servo-matrix-only [--ridge 0.01] [--window 0.15] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --arc-only [--arc-grid 0,4e-5,...] [--write]
-    python tools/calibrate_abb_profile.py --data ../shared/rsdata --corner-turn-only [--turn-grid 260,300,340] [--turn-exponents 0.2,0.3,0.4] [--write]
+    python tools/calibrate_abb_profile.py --data ../shared/rsdata --corner-turn-only [--turn-grid 380,417,460] [--turn-exponents 0.2,0.3,0.4] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --swing-only [--swing-grid 0,1800,2090,2400] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --dip-only [--dip-grid 0,0.07,0.08,0.09,0.1] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --stop-only [--brake-grid 1.10,1.15,1.273] [--ramp-joint-grid 0,1.3,1.4,1.5] [--write]
@@ -47,7 +47,8 @@ Only the recordings in --data are used (the shared RobotStudio logs, ../shared/r
     toward the centre by K v^2 / R): a scan of --arc-grid on the servo terms of the objective (as in
     step 5), all runs at v300..vmax; the best grid value is kept.
  8. (--corner-turn-only, on the profile as it is) the corner turn budget (blend.corner_turn_speed_mm_s,
-    blend.corner_turn_exponent: 2 v sin(theta/2) <= A (L / 10 mm)^gamma in a corner path of length L):
+    blend.corner_turn_exponent: v (2 sin(theta/2))^beta <= A (L / 10 mm)^gamma in a corner path of length
+    L, beta = blend.corner_turn_angle_exponent as in the profile, measured on the 15-degree corners):
     a scan of --turn-grid x --turn-exponents on the whole objective (as in steps 3-4: the budget moves
     the cycle times), all runs at v300..vmax.
  9. (--swing-only, on the profile as it is) J1's inertia-rate radius servo.swing_inertia_radius_mm
@@ -630,7 +631,7 @@ def main() -> int:
     ap.add_argument("--arc-only", action="store_true", help="only step 7, on the profile as it is")
     ap.add_argument("--arc-grid", default="0,4e-5,8e-5,1e-4,1.2e-4,1.6e-4", help="step 7: arc compliances to scan (s^2)")
     ap.add_argument("--corner-turn-only", action="store_true", help="only step 8, on the profile as it is")
-    ap.add_argument("--turn-grid", default="260,300,340", help="step 8: turn budgets A to scan (mm/s)")
+    ap.add_argument("--turn-grid", default="380,417,460", help="step 8: turn budgets A to scan (mm/s)")
     ap.add_argument("--turn-exponents", default="0.2,0.3,0.4", help="step 8: exponents gamma to scan")
     ap.add_argument("--swing-only", action="store_true", help="only step 9, on the profile as it is")
     ap.add_argument("--swing-grid", default="0,1800,2090,2400", help="step 9: J1 inertia-rate radii to scan (mm; 0 = off)")

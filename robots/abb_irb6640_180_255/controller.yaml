@@ -48,10 +48,11 @@ blend:
   zone_segment_fraction: 0.5           # RAPID: zone at most half of the adjacent segment
   corner_min_time_s: 0.0026            # measured: z1 corners (2.04 mm of corner path) between collinear
                                        # MoveL cap the speed at 670-860 mm/s (v1000..vmax): 2.04 / 0.0026 = 785
-  corner_turn_speed_mm_s: 300.0        # measured: 30 deg corners dip to ~750 / 910 / 1190 / 1490 / 1800 mm/s at
-  corner_turn_exponent: 0.3            # z10 / z20 / z50 / z100 / z200 at v1000..vmax alike (v ~ zone^0.3):
-                                       # 2 v sin(theta/2) <= 300 (L / 10 mm)^0.3; step 8's scan optimum
-                                       # with the dip floor (260 / 300 / 340: 15.81 / 15.38 / 15.63)
+  corner_turn_speed_mm_s: 417.0        # measured: 30 deg corners dip to ~750 / 910 / 1190 / 1490 / 1800 mm/s at
+  corner_turn_exponent: 0.3            # z10 / z20 / z50 / z100 / z200 at v1000..vmax alike (v ~ zone^0.3), 15 deg
+  corner_turn_angle_exponent: 0.5      # ones (movelll) 1.4 x faster at z10 / z20: v (2 sin(theta/2))^0.5 <= 417
+                                       # (L / 10 mm)^0.3, theta the kink at the waypoint (417 = 300 / sqrt(2 sin 15 deg):
+                                       # the 30 deg corners of step 8's scan, 260 / 300 / 340: 15.81 / 15.38 / 15.63)
   orientation_turn_rate_deg_s: 20.0    # measured: where the rotation rate jumps by dk (deg/mm), v dk <= 20 + 0.88 w
   orientation_turn_rate_per_mm_deg_s: 0.88  # deg/s, w the orientation window's half-width (mm): movel_30_ori and
                                        # the blade's first junction pass at v dk ~ 19-24 / 32-35 / 43-52 deg/s
@@ -125,5 +126,6 @@ fitted: >-
   held-out check); the arm's configuration-dependent compliance by iterated weighted least squares of
   the path deviation with one max-error row per v300/v500 run (--arm-compliance-only, session 15); the
   along-path lead share by a scan on the median speed-profile difference (--lead-share-only, session 16);
-  the orientation turn budget measured on movel_30_ori and the blade's first junction (session 17).  Geometry constants (start_factor, linear_weight,
+  the orientation turn budget measured on movel_30_ori and the blade's first junction, and the corner
+  turn budget's angle exponent on movelll_30_car's 15 deg corners (session 17).  Geometry constants (start_factor, linear_weight,
   corner_min_time_s, the corner turn budget, acceleration caps) measured on the logs (rsdata README and docs/emulator_model.md).

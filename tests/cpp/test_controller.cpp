@@ -666,6 +666,7 @@ TEST(Controller, CornerTurnBudgetSetsTheDipByTurnAngleAndCornerLength) {
   ControllerProfile prof = turn_budget_only_profile(r);
   prof.corner_turn_speed_mm_s = 300.0;
   prof.corner_turn_exponent = 0.3;
+  prof.corner_turn_angle_exponent = 1.0;
   auto slowest_corner_speed = [&](const ControllerProfile& pr, double theta_deg, const char* zone) {
     const double th = theta_deg * M_PI / 180.0;
     const Eigen::Vector3d leg2 = 400.0 * Eigen::Vector3d(std::sin(th), std::cos(th), 0.0);
@@ -692,11 +693,23 @@ TEST(Controller, CornerTurnBudgetSetsTheDipByTurnAngleAndCornerLength) {
   ControllerProfile off = prof;
   off.corner_turn_speed_mm_s = 0.0;
   EXPECT_GT(slowest_corner_speed(off, 30.0, "z50"), 1450.0);
+  // With the ABB's angle exponent 0.5 the speed goes as (2 sin(theta / 2))^-0.5: a 15 degree corner
+  // passes sqrt(sin 15 / sin 7.5) = 1.41 x faster than a 30 degree one, not 1.98 x.
+  ControllerProfile half = prof;
+  half.corner_turn_angle_exponent = 0.5;
+  const double ratio = slowest_corner_speed(half, 15.0, "z20") / slowest_corner_speed(half, 30.0, "z20");
+  EXPECT_NEAR(ratio, std::sqrt(std::sin(15.0 * M_PI / 180.0) / std::sin(7.5 * M_PI / 180.0)), 0.04);
+  // (z10: at z20 the exponent-1 law lets the 15 degree corner through at the programmed speed.)
+  EXPECT_NEAR(slowest_corner_speed(prof, 15.0, "z10") / slowest_corner_speed(prof, 30.0, "z10"),
+              std::sin(15.0 * M_PI / 180.0) / std::sin(7.5 * M_PI / 180.0), 0.06);
   prof.corner_turn_speed_mm_s = -1.0;
   EXPECT_THROW(prof.check(), InvalidInputError);
   prof.corner_turn_speed_mm_s = 300.0;
   prof.corner_turn_exponent = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(prof.check(), InvalidInputError);
+  prof.corner_turn_exponent = 0.3;
+  expect_check_names(prof, &ControllerProfile::corner_turn_angle_exponent, {0.0, -0.5, std::numeric_limits<double>::quiet_NaN()},
+                     "corner_turn_angle_exponent");
 }
 
 TEST(Controller, OrientationTurnBudgetSlowsJunctionsWhereTheRotationRateJumps) {

@@ -326,6 +326,31 @@ def test_corner_turn_budget_reproduces_the_recorded_30_degree_corners(shared):
         assert a["T_emu"] > b["T_emu"]  # the budget only slows corners down
 
 
+def test_corner_turn_angle_exponent_gives_the_15_degree_corners_their_recorded_speed(shared):
+    # movelll_30_car's two 15-degree corners (a straight MoveC between them) dip to ~1070 mm/s at z10 and
+    # ~1220 at z20 at v1500 and vmax, 1.4 x the 30-degree corners' speed (750 / 910), not the 2 x of a
+    # velocity-change law; with that law the emulator passes them 9-27 % too fast, its cycle time is short
+    # by 3-5.5 % and its path misses the recorded one by 35-40 % more.
+    fid = _fidelity_module()
+    import json
+
+    def slowest_near(p, point):
+        v = np.convolve(np.linalg.norm(np.gradient(p, 0.004, axis=0), axis=1), np.ones(5) / 5, "same")
+        return v[np.linalg.norm(p - point, axis=1) < 20.0].min()
+
+    case = shared / "rsdata" / "movelll_30_car"
+    shipped, old, rows = _shipped_and_changed(fid, case, corner_turn_angle_exponent=1.0, corner_turn_speed_mm_s=300.0)
+    assert shipped.profile.corner_turn_angle_exponent == pytest.approx(0.5)
+    corner = np.array(json.loads((case / "program.json").read_text())["primitives"][5]["target"]["position_mm"])
+    for run in ("v1500_z10.csv", "v1500_z20.csv", "vmax_z10.csv", "vmax_z20.csv"):
+        a, b = fid.evaluate_run(shipped, rows[run], keep=True), fid.evaluate_run(old, rows[run], keep=True)
+        v_rec, v_a, v_b = slowest_near(a["p_rec"], corner), slowest_near(a["p_emu"], corner), slowest_near(b["p_emu"], corner)
+        assert abs(v_a - v_rec) < 0.07 * v_rec, (run, v_a, v_rec)
+        assert v_b > 1.08 * v_rec, (run, v_b, v_rec)
+        assert a["mm_mean"] < 0.75 * b["mm_mean"], (run, a["mm_mean"], b["mm_mean"])
+        assert a["cyc"] < 0.02 < b["cyc"], (run, a["cyc"], b["cyc"])
+
+
 def test_orientation_turn_budget_slows_the_junctions_the_recordings_slow(shared):
     # Where the rotation rate jumps (movel_30_ori: a straight path whose rotation axis turns by 30 deg;
     # the blade's first MoveC junction) the recordings slow to v dk ~ 33-35 deg/s at z10, at v1000..vmax

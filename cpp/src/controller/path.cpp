@@ -489,12 +489,13 @@ Path::Path(const PoeKinematics& kin, const ControllerProfile& profile, const Vec
         }
       }
       if (profile.corner_turn_speed_mm_s > 0 && sp.kind == PathSpan::Kind::CartesianBlend) {
-        const Eigen::Vector3d t0 = sp.node_dp.front().normalized(), t1 = sp.node_dp.back().normalized();
-        const double turn = (t1 - t0).norm();  // 2 sin(theta / 2)
+        // The kink at the waypoint, not the corner path's end tangents: two arcs meeting tangentially
+        // (the recorded movec_smooth at 2.5 m/s) are not slowed, however much they curve in the zone.
+        const double turn = (q.tangent(0.0) - p.tangent(p.length)).norm();  // 2 sin(theta / 2)
         if (turn > 1e-9) {
           const double budget = profile.corner_turn_speed_mm_s *
                                 std::pow((sp.s1 - sp.s0) / 10.0, profile.corner_turn_exponent);
-          corner_caps_.push_back({0.5 * (sp.s0 + sp.s1), budget / turn});
+          corner_caps_.push_back({0.5 * (sp.s0 + sp.s1), budget / std::pow(turn, profile.corner_turn_angle_exponent)});
         }
       }
       spans_.push_back(sp);

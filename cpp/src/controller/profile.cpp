@@ -83,6 +83,7 @@ void ControllerProfile::check() const {
   nonneg(corner_min_time_s, "corner_min_time_s");
   nonneg(corner_turn_speed_mm_s, "corner_turn_speed_mm_s");
   nonneg(corner_turn_exponent, "corner_turn_exponent");
+  positive(corner_turn_angle_exponent, "corner_turn_angle_exponent");
   nonneg(orientation_turn_rate_deg_s, "orientation_turn_rate_deg_s");
   nonneg(orientation_turn_rate_per_mm_deg_s, "orientation_turn_rate_per_mm_deg_s");
   if (!(zone_segment_fraction > 0 && zone_segment_fraction <= 0.5))
@@ -204,6 +205,7 @@ ControllerProfile ControllerProfile::load(const std::string& file) {
   p.corner_min_time_s = number(bl, "corner_min_time_s", p.corner_min_time_s, file, "blend");
   p.corner_turn_speed_mm_s = number(bl, "corner_turn_speed_mm_s", p.corner_turn_speed_mm_s, file, "blend");
   p.corner_turn_exponent = number(bl, "corner_turn_exponent", p.corner_turn_exponent, file, "blend");
+  p.corner_turn_angle_exponent = number(bl, "corner_turn_angle_exponent", p.corner_turn_angle_exponent, file, "blend");
   p.orientation_turn_rate_deg_s = number(bl, "orientation_turn_rate_deg_s", p.orientation_turn_rate_deg_s, file, "blend");
   p.orientation_turn_rate_per_mm_deg_s =
       number(bl, "orientation_turn_rate_per_mm_deg_s", p.orientation_turn_rate_per_mm_deg_s, file, "blend");

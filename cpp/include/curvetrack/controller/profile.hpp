@@ -141,14 +141,16 @@ struct ControllerProfile {
   /// is at most its length / this.  ABB logs: z1 corners between collinear MoveL cap the speed near
   /// 800 mm/s at v1000..vmax (2.04 mm of corner path), z10 corners never do.
   double corner_min_time_s = 0.0;
-  /// Turn speed budget of a Cartesian corner path (mm/s; 0 = no such limit): the velocity change
-  /// across the corner, 2 v sin(theta / 2) for a turn of theta between the corner path's end tangents,
-  /// is at most corner_turn_speed_mm_s * (L / 10 mm)^corner_turn_exponent for a corner path of length L,
-  /// in the middle of the corner.  ABB logs (30 deg corners): the dip bottoms at about 750 / 910 / 1190 /
-  /// 1490 / 1800 mm/s for z10 / z20 / z50 / z100 / z200 at v1000..vmax alike, v ~ z^0.3, flatter than any
-  /// curvature (v ~ z^0.5) or corner-time (v ~ z) limit.
+  /// Turn speed budget of a Cartesian corner path (mm/s; 0 = no such limit): in the middle of the corner,
+  /// v (2 sin(theta / 2))^corner_turn_angle_exponent <= corner_turn_speed_mm_s * (L / 10 mm)^corner_turn_exponent
+  /// for a kink of theta between the two moves' tangents at the waypoint and a corner path of length L
+  /// (exponent 1: the velocity change across the corner).  ABB logs: 30 deg corners dip to about 750 /
+  /// 910 / 1190 / 1490 / 1800 mm/s for z10 / z20 / z50 / z100 / z200 at v1000..vmax alike, v ~ z^0.3,
+  /// flatter than any curvature (v ~ z^0.5) or corner-time (v ~ z) limit; 15 deg corners 1.4 x faster
+  /// than 30 deg ones at z10 and z20, not 2 x: v ~ (2 sin(theta / 2))^-0.5.
   double corner_turn_speed_mm_s = 0.0;
   double corner_turn_exponent = 0.3;
+  double corner_turn_angle_exponent = 1.0;
   /// Orientation turn budget of a junction whose rotation rate (rad/mm of path) jumps by dk (deg/s;
   /// 0 = no such limit): in the middle of its corner path the angular-velocity change v dk is at most
   /// orientation_turn_rate_deg_s + orientation_turn_rate_per_mm_deg_s * w, w the half-width of the
