@@ -88,14 +88,14 @@ Only the recordings in --data are used (the shared RobotStudio logs, ../shared/r
     coefficients hold q2 and q3 within the recorded ranges (written with them).  With --exclude the
     left-out cases are emulated without the term and with the coefficients fitted without them (a
     held-out check; --jobs applies to it, the passes emulate each run once, serially).
-The net delay (0.022 s) does not change any metric measured from the motion start and is not fitted.
-Prints the fitted values (and with --write updates the yaml in place).  Needs the staged curvetrack
-package on PYTHONPATH and bench/fidelity.py (imported from the repository).
 16. (--lead-share-only, on the profile as it is) servo.along_path_lead_share (the share of the
     deflection's along-path lead that shows in the logged timing; the path's shape does not change, so
     the path mismatch hardly moves, and a lag shows whole, so the stops' timing stays): a scan of
     --share-grid on the median speed-profile difference (spd of bench/fidelity.py, RMS over arc length /
     commanded speed) summed over v300..vmax.
+The net delay (0.022 s) does not change any metric measured from the motion start and is not fitted.
+Prints the fitted values (and with --write updates the yaml in place).  Needs the staged curvetrack
+package on PYTHONPATH and bench/fidelity.py (imported from the repository).
 """
 from __future__ import annotations
 

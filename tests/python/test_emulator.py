@@ -326,6 +326,12 @@ def test_corner_turn_budget_reproduces_the_recorded_30_degree_corners(shared):
         assert a["T_emu"] > b["T_emu"]  # the budget only slows corners down
 
 
+def _slowest_speed_near(p, point, radius_mm, dt=0.004):
+    """The lowest TCP speed (mm/s, 5-sample mean) of the samples `p` (mm, every `dt` s) within `radius_mm` of `point`."""
+    v = np.convolve(np.linalg.norm(np.gradient(p, dt, axis=0), axis=1), np.ones(5) / 5, "same")
+    return v[np.linalg.norm(p - point, axis=1) < radius_mm].min()
+
+
 def test_corner_turn_angle_exponent_gives_the_15_degree_corners_their_recorded_speed(shared):
     # movelll_30_car's two 15-degree corners (a straight MoveC between them) dip to ~1070 mm/s at z10 and
     # ~1220 at z20 at v1500 and vmax, 1.4 x the 30-degree corners' speed (750 / 910), not the 2 x of a
@@ -334,17 +340,13 @@ def test_corner_turn_angle_exponent_gives_the_15_degree_corners_their_recorded_s
     fid = _fidelity_module()
     import json
 
-    def slowest_near(p, point):
-        v = np.convolve(np.linalg.norm(np.gradient(p, 0.004, axis=0), axis=1), np.ones(5) / 5, "same")
-        return v[np.linalg.norm(p - point, axis=1) < 20.0].min()
-
     case = shared / "rsdata" / "movelll_30_car"
     shipped, old, rows = _shipped_and_changed(fid, case, corner_turn_angle_exponent=1.0, corner_turn_speed_mm_s=300.0)
     assert shipped.profile.corner_turn_angle_exponent == pytest.approx(0.5)
     corner = np.array(json.loads((case / "program.json").read_text())["primitives"][5]["target"]["position_mm"])
     for run in ("v1500_z10.csv", "v1500_z20.csv", "vmax_z10.csv", "vmax_z20.csv"):
         a, b = fid.evaluate_run(shipped, rows[run], keep=True), fid.evaluate_run(old, rows[run], keep=True)
-        v_rec, v_a, v_b = slowest_near(a["p_rec"], corner), slowest_near(a["p_emu"], corner), slowest_near(b["p_emu"], corner)
+        v_rec, v_a, v_b = (_slowest_speed_near(o, corner, 20.0) for o in (a["p_rec"], a["p_emu"], b["p_emu"]))
         assert abs(v_a - v_rec) < 0.07 * v_rec, (run, v_a, v_rec)
         assert v_b > 1.08 * v_rec, (run, v_b, v_rec)
         assert a["mm_mean"] < 0.75 * b["mm_mean"], (run, a["mm_mean"], b["mm_mean"])
@@ -359,10 +361,6 @@ def test_orientation_turn_budget_slows_the_junctions_the_recordings_slow(shared)
     fid = _fidelity_module()
     import json
 
-    def slowest_near(p, point, dt):
-        v = np.convolve(np.linalg.norm(np.gradient(p, dt, axis=0), axis=1), np.ones(5) / 5, "same")
-        return v[np.linalg.norm(p - point, axis=1) < 40.0].min()
-
     for case, runs in (("movel_30_ori", ("vmax_z10.csv",)),
                        ("blade", ("v1000_z10.csv", "v1500_z10.csv", "vmax_z10.csv", "vmax_z20.csv"))):
         shipped, without, rows = _shipped_and_changed(fid, shared / "rsdata" / case, orientation_turn_rate_deg_s=0.0)
@@ -372,7 +370,7 @@ def test_orientation_turn_budget_slows_the_junctions_the_recordings_slow(shared)
             a = fid.evaluate_run(shipped, rows[run], keep=True)
             b = fid.evaluate_run(without, rows[run], keep=True)
             assert a["mm_mean"] < 0.9 * b["mm_mean"], (case, run, a["mm_mean"], b["mm_mean"])
-            v_rec, v_a, v_b = (slowest_near(o, junction, 0.004) for o in (a["p_rec"], a["p_emu"], b["p_emu"]))
+            v_rec, v_a, v_b = (_slowest_speed_near(o, junction, 40.0) for o in (a["p_rec"], a["p_emu"], b["p_emu"]))
             assert abs(v_a - v_rec) < 0.1 * v_rec, (case, run, v_a, v_rec)
             assert v_b > v_a + 0.1 * v_rec, (case, run, v_b, v_a)
 
