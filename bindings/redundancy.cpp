@@ -4,7 +4,9 @@
 #include "bindings.hpp"
 
 #include "curvetrack/error.hpp"
+#include "curvetrack/poe_kinematics.hpp"
 #include "curvetrack/redundancy/box_qp.hpp"
+#include "curvetrack/redundancy/orientation_turn.hpp"
 #include "curvetrack/redundancy/placement.hpp"
 #include "curvetrack/redundancy/speed_limits.hpp"
 #include "curvetrack/redundancy/tool_roll.hpp"
@@ -117,7 +119,40 @@ void init_redundancy(py::module_& parent) {
       .def_readonly("uniform_speed_mm_s", &SpeedLimitProfile::uniform_speed_mm_s)
       .def_readonly("uniform_index", &SpeedLimitProfile::uniform_index)
       .def_readonly("uniform_joint", &SpeedLimitProfile::uniform_joint)
-      .def_readonly("uniform_by_acceleration", &SpeedLimitProfile::uniform_by_acceleration);
+      .def_readonly("uniform_by_acceleration", &SpeedLimitProfile::uniform_by_acceleration)
+      .def_readonly("orientation_turn_limit_mm_s", &SpeedLimitProfile::orientation_turn_limit_mm_s);
+
+  py::class_<OrientationTurnBudget>(m, "OrientationTurnBudget",
+                                    "The controller's orientation turn budget for moves of one length (inactive by default)")
+      .def(py::init([](double a, double b, double L, double w) {
+             OrientationTurnBudget o{a, b, L, w};
+             o.validate();
+             return o;
+           }),
+           py::arg("rate_deg_s") = 0.0, py::arg("rate_per_mm_deg_s") = 0.0, py::arg("segment_length_mm") = 0.0,
+           py::arg("window_mm") = 0.0)
+      .def_readwrite("rate_deg_s", &OrientationTurnBudget::rate_deg_s)
+      .def_readwrite("rate_per_mm_deg_s", &OrientationTurnBudget::rate_per_mm_deg_s)
+      .def_readwrite("segment_length_mm", &OrientationTurnBudget::segment_length_mm)
+      .def_readwrite("window_mm", &OrientationTurnBudget::window_mm)
+      .def_property_readonly("active", &OrientationTurnBudget::active)
+      .def("validate", &OrientationTurnBudget::validate)
+      .def("__repr__", [](const OrientationTurnBudget& o) {
+        return "OrientationTurnBudget(rate_deg_s=" + std::to_string(o.rate_deg_s) + ", rate_per_mm_deg_s=" +
+               std::to_string(o.rate_per_mm_deg_s) + ", segment_length_mm=" + std::to_string(o.segment_length_mm) +
+               ", window_mm=" + std::to_string(o.window_mm) + ")";
+      });
+  m.def("orientation_turn_speed_limits", [](const RobotModel& robot, const JointArray& Q, const Eigen::VectorXd& s,
+                                            const OrientationTurnBudget& budget) {
+    const PoeKinematics kin(robot, Pose::Identity());
+    py::gil_scoped_release release;
+    return orientation_turn_speed_limits(kin, Q, s, budget);
+  }, py::arg("robot"), py::arg("joints"), py::arg("s"), py::arg("budget"),
+     "Per point (mm/s): the speed at which moves of budget.segment_length_mm turn the tool within the budget");
+  m.def("cap_speed_limits", [](SpeedLimitProfile profile, const Eigen::VectorXd& cap) {
+    cap_speed_limits(profile, cap);
+    return profile;
+  }, py::arg("profile"), py::arg("cap"), "A copy of `profile` with its speed limit lowered to `cap` (mm/s per point)");
 
   m.def("arc_length", [](const Points3& P) { return arc_length(P); }, py::arg("positions"));
   m.def("path_derivatives", [](const JointArray& Q, const Eigen::VectorXd& s) {
@@ -142,7 +177,8 @@ void init_redundancy(py::module_& parent) {
       .def_readwrite("wrist_margin_rad", &PlacementOptions::wrist_margin_rad)
       .def_readwrite("floor_z_mm", &PlacementOptions::floor_z_mm)
       .def_readwrite("roll_bias_knots", &PlacementOptions::roll_bias_knots)
-      .def_readwrite("roll_bias_bound_rad_per_mm", &PlacementOptions::roll_bias_bound_rad_per_mm);
+      .def_readwrite("roll_bias_bound_rad_per_mm", &PlacementOptions::roll_bias_bound_rad_per_mm)
+      .def_readwrite("orientation_turn", &PlacementOptions::orientation_turn);
 
   py::class_<SearchBox>(m, "SearchBox", "Bounds of [rx, ry, rz, tx, ty, tz, theta, roll bias knots...]")
       .def(py::init([](const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
@@ -186,6 +222,7 @@ void init_redundancy(py::module_& parent) {
                        const PlacementOptions& o) { return PlacementProblem(robot, tool_frame(robot, tool), P, N, o); }),
            py::arg("robot"), py::arg("tool"), py::arg("positions"), py::arg("normals"),
            py::arg("options") = PlacementOptions())
+      .def_property_readonly("options", &PlacementProblem::options)
       .def_property_readonly("centroid", &PlacementProblem::centroid)
       .def_property_readonly("size", &PlacementProblem::size)
       .def_property_readonly("decision_size", &PlacementProblem::decision_size)

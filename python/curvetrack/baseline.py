@@ -46,12 +46,15 @@ def baseline_pose(robot: _core.RobotModel, positions: np.ndarray, normals: np.nd
 
 def baseline_placement(robot: _core.RobotModel, curve, tool: str | np.ndarray = "paint_gun", *,
                        search_points: int = 500, limit_margin_rad: float = 0.0,
-                       profile_points: int | None = None) -> PlacementResult:
+                       profile_points: int | None = None, orientation_turn=None) -> PlacementResult:
     """The baseline placement of `curve` (a curvetrack.Curve or (positions, normals)), resolved on the
-    full curve.  Raises UnreachableError when no branch tracks the curve at this pose."""
+    full curve.  Raises UnreachableError when no branch tracks the curve at this pose.  `orientation_turn`
+    (an OrientationTurnBudget) caps the reported speed-limit profile as it caps the optimized one; the
+    rule does not look at it."""
     P, N = curve_arrays(curve)
     # The rule fixes the pose: no wrist margin (a baseline near a wrist singularity is what the rule gives).
-    problem, idx = make_problem(robot, tool, P, N, search_points, limit_margin_rad, wrist_margin_rad=0.0)
+    problem, idx = make_problem(robot, tool, P, N, search_points, limit_margin_rad, wrist_margin_rad=0.0,
+                                orientation_turn=orientation_turn)
     T = baseline_pose(robot, P, N, tool)
     kin = _core.Kinematics(robot, tool) if isinstance(tool, str) else _core.Kinematics(robot, np.asarray(tool))
     best = None

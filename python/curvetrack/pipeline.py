@@ -30,7 +30,7 @@ from . import adjustment, fitting
 from ._core import Controller, Program, UnreachableError, abb_zone, fanuc_zone
 from .baseline import baseline_placement
 from .metrics import TrackingEvaluator, TrackingSpec
-from .placement import PlacementResult, fixed_pose_placement, optimize_placement
+from .placement import OrientationTurnBudget, PlacementResult, fixed_pose_placement, optimize_placement, path_speed_limits
 
 
 @dataclass
@@ -56,6 +56,21 @@ class Plan:
 
 def _zone(robot, zone: str):
     return fanuc_zone(zone) if robot.vendor.upper() == "FANUC" else abb_zone(zone)
+
+
+def orientation_turn_budget(robot, tool: str, segment_length_mm: float) -> OrientationTurnBudget:
+    """The controller's orientation turn budget (its profile's blend.orientation_turn_rate_deg_s and
+    _per_mm_deg_s) for a program of moves about `segment_length_mm` long, as the placement search takes
+    it (:func:`curvetrack.placement.optimize_placement`).  The fitted programs widen their orientation
+    zones to half a segment (ProgramOptions.smooth_orientation), so the window's half-width is the
+    controller's clip of that, min(blend_start_factor x zone_segment_fraction x L, L / 2).  Inactive for
+    a profile without the budget (the FANUC one)."""
+    if not (segment_length_mm > 0 and math.isfinite(segment_length_mm)):
+        raise ValueError(f"segment_length_mm must be a positive number, not {segment_length_mm}")
+    p = Controller(robot, tool).profile
+    L = float(segment_length_mm)
+    w = min(p.blend_start_factor * p.zone_segment_fraction * L, 0.5 * L)
+    return OrientationTurnBudget(p.orientation_turn_rate_deg_s, p.orientation_turn_rate_per_mm_deg_s, L, w)
 
 
 def make_program(robot, placement: PlacementResult, tool: str = "paint_gun", *, primitives: str = "movel",
@@ -111,18 +126,28 @@ def extend_within_reach(program: Program, robot, tool: str, extension_mm: float)
 def plan_curve(robot, curve, tool: str = "paint_gun", *, seed: int = 1, generations: int = 300,
                threads: int = 2, primitives: str = "movel", segment_length_mm: float = 5.0,
                fit_tolerance_mm: float = 0.02, fit_normal_tolerance_deg: float = 3.0, zone: Optional[str] = None,
-               extension_mm: float = 100.0, part_pose=None,
+               extension_mm: float = 100.0, part_pose=None, orientation_turn: bool = True,
                callback: Optional[Callable[[int, float], Optional[bool]]] = None) -> Plan:
     """Place `curve` (a curvetrack.Curve, curve frame) for `robot`, resolve the joint path and make the
     motion program (see :func:`make_program`).  With `part_pose` (4x4, curve frame -> base, mm) the part
-    stays where it is and only the tool roll and IK branch are searched (:func:`fixed_pose_placement`)."""
-    baseline = baseline_placement(robot, curve, tool)
+    stays where it is and only the tool roll and IK branch are searched (:func:`fixed_pose_placement`).
+
+    With `orientation_turn` and equally spaced MoveL, the searched path-speed limit includes the
+    controller's orientation turn budget for moves of `segment_length_mm` (:func:`orientation_turn_budget`;
+    the greedy forms' moves have no one length, so they get the joint limits only).  Curve 1 on the
+    IRB 6640 in 5 mm moves: the roll chosen without it jumps in rotation rate enough to cap the
+    junctions below the joint limits' minimum."""
+    budget = (orientation_turn_budget(robot, tool, segment_length_mm)
+              if orientation_turn and primitives == "movel" else None)
+    budget = budget if budget is not None and budget.active else None
+    baseline = baseline_placement(robot, curve, tool, orientation_turn=budget)
     # The run-outs the program gets are searched with the curve, so that the placement leaves room for them.
     if part_pose is not None:
-        placement = fixed_pose_placement(robot, curve, part_pose, tool, threads=threads, runout_mm=extension_mm)
+        placement = fixed_pose_placement(robot, curve, part_pose, tool, threads=threads, runout_mm=extension_mm,
+                                         orientation_turn=budget)
     else:
         placement = optimize_placement(robot, curve, tool, seed=seed, maxiter=generations, threads=threads,
-                                       runout_mm=extension_mm, callback=callback)
+                                       runout_mm=extension_mm, orientation_turn=budget, callback=callback)
     fit, program = make_program(robot, placement, tool, primitives=primitives, segment_length_mm=segment_length_mm,
                                 fit_tolerance_mm=fit_tolerance_mm, fit_normal_tolerance_deg=fit_normal_tolerance_deg,
                                 zone=zone, extension_mm=extension_mm)
@@ -136,12 +161,19 @@ def fastest_speed(robot, placement: PlacementResult, program: Program, tool: str
     """Highest programmed speed (mm/s) at which `program` (for `placement`'s curve) meets the tracking spec
     on the controller emulator, with waypoint adjustment at every trial speed (``adjust``) or without (the
     industry-practice speed bisection).  The bracket tops out at 1.5x the placement's minimum path-speed
-    limit unless `max_speed_mm_s` is given.  `spec`: the pass/fail thresholds (default: the product spec,
+    limit under the joint limits unless `max_speed_mm_s` is given.  `spec`: the pass/fail thresholds (default: the product spec,
     0.5 mm, 3 deg, speed cv 5 %); the adjustment aims at its position threshold."""
     o = options or adjustment.SpeedSearchOptions()
     o.adjust = adjust
     o.tolerance_mm_s = tolerance_mm_s
-    o.max_mm_s = max_speed_mm_s or max(2.0 * o.min_mm_s, 1.5 * placement.min_speed_limit_mm_s)
+    top = placement.min_speed_limit_mm_s
+    if placement.orientation_turn is not None:
+        # The budget's dips are local: a program that dips at a few junctions can still meet the speed
+        # uniformity spec above the capped minimum (curve 1 in 10 mm moves: capped at 321 mm/s, passes at
+        # 482), so the bracket is set by the joint limits alone.
+        i = placement.profile_indices
+        top = max(top, path_speed_limits(robot, placement.joints[i], placement.arc_length[i]).min_speed_limit_mm_s)
+    o.max_mm_s = max_speed_mm_s or max(2.0 * o.min_mm_s, 1.5 * top)
     evaluator = TrackingEvaluator(placement.positions, placement.normals, spec or TrackingSpec())
     adjuster = adjustment.WaypointAdjuster(Controller(robot, tool), evaluator)
     return adjustment.fastest_passing_speed(adjuster, program, o)
@@ -268,24 +300,28 @@ def run_job(robot, curve, tool: str = "paint_gun", *, seed: int = 1, generations
             primitives: str = "auto", segment_length_mm: float | Sequence[float] = JOB_SEGMENT_LENGTHS_MM,
             fit_tolerance_mm: float = 0.02, zone: Optional[str] = None, extension_mm: float = 100.0,
             tolerance_mm_s: float = 5.0, spec: Optional[TrackingSpec] = None, part_pose=None,
+            orientation_turn: bool = True,
             callback: Optional[Callable[[int, float], Optional[bool]]] = None) -> JobResult:
     """The whole job on `curve`: plan, then the fastest speed meeting the spec for the optimized placement
     (adjusted) and for the baseline placement (not adjusted), with the same program forms.
 
     Forms (:func:`make_program`): ``primitives="auto"`` tries equally spaced MoveL of every length in
     `segment_length_mm` and the greedy MoveL-only fit at `fit_tolerance_mm` (on curve 1 / IRB 6640 it
-    reaches 440 mm/s, the 5 mm MoveL 470); ``"movel"`` the MoveL lengths only; ``"greedy"`` /
+    reaches 486 mm/s, the 5 mm MoveL 483); ``"movel"`` the MoveL lengths only; ``"greedy"`` /
     ``"greedy_movel"`` that one fit.  Both sides get every form (the industry practice picks its MoveL
     too, and the published baselines include greedy MoveL), and each side keeps its fastest (ties: the
     first).  `spec` sets the pass/fail thresholds of both sides (default: 0.5 mm, 3 deg, speed cv 5 %).
     `part_pose` (4x4, curve frame -> base, mm) keeps the part where the cell has it: then only the tool
-    roll and the IK branch are chosen for our side (see :func:`plan_curve`)."""
+    roll and the IK branch are chosen for our side (see :func:`plan_curve`).  `orientation_turn`: the
+    placement search takes the controller's orientation turn budget for the first form's moves when that
+    form is equally spaced MoveL (see :func:`plan_curve`)."""
     spec = spec or TrackingSpec()
     forms_to_try = _job_forms(primitives, segment_length_mm)
     first_kind, first_length = forms_to_try[0]
     plan = plan_curve(robot, curve, tool, seed=seed, generations=generations, threads=threads, primitives=first_kind,
                       segment_length_mm=first_length or 5.0, fit_tolerance_mm=fit_tolerance_mm, zone=zone,
-                      extension_mm=extension_mm, part_pose=part_pose, callback=callback)
+                      extension_mm=extension_mm, part_pose=part_pose, orientation_turn=orientation_turn,
+                      callback=callback)
 
     def try_form(kind: str, seg: Optional[float], runout: Optional[float], reuse_plan: bool = False) -> ProgramForm:
         make = dict(primitives=kind, segment_length_mm=seg or 5.0, fit_tolerance_mm=fit_tolerance_mm, zone=zone,

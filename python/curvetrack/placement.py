@@ -32,6 +32,7 @@ PlacementProblem = _r.PlacementProblem
 PlacementOptions = _r.PlacementOptions
 SpeedLimitProfile = _r.SpeedLimitProfile
 SearchBox = _r.SearchBox
+OrientationTurnBudget = _r.OrientationTurnBudget
 path_speed_limits = _r.path_speed_limits
 path_derivatives = _r.path_derivatives
 solve_box_qp = _r.solve_box_qp
@@ -62,6 +63,8 @@ class PlacementResult:
     #: roll bias knots (rad per mm of arc, evenly spaced over the searched curve, run-outs included;
     #: empty = the minimum-norm roll): see ToolRollOptions.roll_bias_rad_per_mm
     roll_bias_rad_per_mm: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    #: the controller's orientation turn budget that caps the profile (None: joint limits only)
+    orientation_turn: Optional[OrientationTurnBudget] = None
     evaluations: int = 0
     wall_time_s: float = 0.0
     history: list = field(default_factory=list)  #: (generation, best min speed limit)
@@ -136,7 +139,7 @@ def restrict_to_curve(result: "PlacementResult", robot, first: int, count: int,
     joints = result.joints[sl]
     s = result.arc_length[sl] - result.arc_length[first]
     stations = subsample_indices(count, int(profile_points or len(result.profile_indices)))
-    prof = _r.path_speed_limits(robot, joints[stations], s[stations])
+    prof = speed_limit_profile(robot, joints[stations], s[stations], result.orientation_turn)
     return PlacementResult(
         method=result.method, part_pose=result.part_pose, roll=result.roll, branch=result.branch,
         decision=result.decision, positions=result.positions[sl], normals=result.normals[sl], joints=joints,
@@ -144,7 +147,8 @@ def restrict_to_curve(result: "PlacementResult", robot, first: int, count: int,
         profile=prof, min_speed_limit_mm_s=float(prof.min_speed_limit_mm_s),
         uniform_speed_mm_s=float(prof.uniform_speed_mm_s), tool_roll=result.tool_roll,
         search_min_speed_mm_s=result.search_min_speed_mm_s, evaluations=result.evaluations,
-        wall_time_s=result.wall_time_s, history=result.history, roll_bias_rad_per_mm=result.roll_bias_rad_per_mm)
+        wall_time_s=result.wall_time_s, history=result.history, roll_bias_rad_per_mm=result.roll_bias_rad_per_mm,
+        orientation_turn=result.orientation_turn)
 
 
 def subsample_indices(n: int, count: int) -> np.ndarray:
@@ -153,11 +157,25 @@ def subsample_indices(n: int, count: int) -> np.ndarray:
     return np.linspace(0, n - 1, count).astype(int)
 
 
+def speed_limit_profile(robot, joints: np.ndarray, s: np.ndarray,
+                        orientation_turn: Optional[OrientationTurnBudget] = None) -> SpeedLimitProfile:
+    """Path-speed limits of a joint path (N x 6 rad, arc length s mm) under the joint velocity and
+    acceleration limits, capped by the controller's orientation turn budget when one is given and active
+    (the same limit the placement search maximises)."""
+    prof = _r.path_speed_limits(robot, joints, s)
+    if orientation_turn is not None and orientation_turn.active:
+        prof = _r.cap_speed_limits(prof, _r.orientation_turn_speed_limits(robot, joints, s, orientation_turn))
+    return prof
+
+
 def make_problem(robot, tool, P, N, search_points: int, limit_margin_rad: float,
                  tool_roll: Optional[ToolRollOptions] = None, wrist_margin_rad: float = 0.1,
-                 roll_bias_knots: int = 0, roll_bias_bound_rad_per_mm: float = 0.03):
+                 roll_bias_knots: int = 0, roll_bias_bound_rad_per_mm: float = 0.03,
+                 orientation_turn: Optional[OrientationTurnBudget] = None):
     idx = subsample_indices(len(P), search_points)
     opts = _r.PlacementOptions()
+    if orientation_turn is not None:
+        opts.orientation_turn = orientation_turn
     opts.limit_margin_rad = float(limit_margin_rad)
     opts.wrist_margin_rad = float(wrist_margin_rad)
     opts.roll_bias_knots = int(roll_bias_knots)
@@ -169,7 +187,7 @@ def make_problem(robot, tool, P, N, search_points: int, limit_margin_rad: float,
 
 def search_problem(robot, tool, curve, runout_mm: float, search_points: int, limit_margin_rad: float,
                    wrist_margin_rad: float, tool_roll: Optional[ToolRollOptions], branches: Optional[Sequence[int]],
-                   caller: str, roll_bias_knots: int = 0):
+                   caller: str, roll_bias_knots: int = 0, orientation_turn: Optional[OrientationTurnBudget] = None):
     """The searched problem of a placement search: the curve (with its run-outs when `runout_mm` > 0)
     downsampled to `search_points`, and the IK branches to try.  Returns (problem, positions, normals,
     index of the curve's first point, the curve's point count, branch list)."""
@@ -178,7 +196,7 @@ def search_problem(robot, tool, curve, runout_mm: float, search_points: int, lim
     if runout_mm:
         P, N, first = curve_with_runouts(P, N, runout_mm)
     problem, _ = make_problem(robot, tool, P, N, search_points, limit_margin_rad, tool_roll, wrist_margin_rad,
-                              roll_bias_knots)
+                              roll_bias_knots, orientation_turn=orientation_turn)
     branch_list = list(range(8)) if branches is None else [int(b) for b in branches]
     if not branch_list or any(b < 0 or b > 7 for b in branch_list):
         raise _core.InvalidInputError(f"{caller}: branches must be a non-empty list of indices 0..7")
@@ -203,14 +221,17 @@ def finalize_placement(problem, robot, tool, P, N, x, branch: int, *, method: st
         raise _core.UnreachableError(f"{method} placement: the full curve cannot be tracked: {tr.message}")
     s = _r.arc_length(Pb)
     stations = subsample_indices(len(P), int(profile_points or problem.size))
-    prof = _r.path_speed_limits(robot, tr.joints[stations], s[stations])
+    budget = problem.options.orientation_turn
+    budget = budget if budget.active else None
+    prof = speed_limit_profile(robot, np.asarray(tr.joints)[stations], s[stations], budget)
     speed = np.interp(s, s[stations], prof.speed_limit_mm_s)
     return PlacementResult(
         method=method, part_pose=T, roll=float(x[6]), branch=_core.IkBranch.from_index(int(branch)), decision=x,
         positions=Pb, normals=Nb, joints=np.asarray(tr.joints), arc_length=s, speed_limit_mm_s=speed,
         profile_indices=stations, profile=prof, min_speed_limit_mm_s=float(prof.min_speed_limit_mm_s),
         uniform_speed_mm_s=float(prof.uniform_speed_mm_s), tool_roll=tr,
-        search_min_speed_mm_s=float(-problem.evaluate(x, int(branch)).objective), roll_bias_rad_per_mm=bias.copy())
+        search_min_speed_mm_s=float(-problem.evaluate(x, int(branch)).objective), roll_bias_rad_per_mm=bias.copy(),
+        orientation_turn=budget)
 
 
 def optimize_placement(robot: _core.RobotModel, curve, tool: str | np.ndarray = "paint_gun", *,
@@ -221,7 +242,7 @@ def optimize_placement(robot: _core.RobotModel, curve, tool: str | np.ndarray = 
                        roll_bias_knots: int = 4,
                        use_baseline_seed: bool = True, time_limit_s: Optional[float] = None,
                        profile_points: Optional[int] = None, tool_roll: Optional[ToolRollOptions] = None,
-                       runout_mm: float = 0.0,
+                       runout_mm: float = 0.0, orientation_turn: Optional[OrientationTurnBudget] = None,
                        callback: Optional[Callable[[int, float], Optional[bool]]] = None) -> PlacementResult:
     """Maximize the minimum path-speed limit over the curve pose, initial roll and IK branch.
 
@@ -240,11 +261,15 @@ def optimize_placement(robot: _core.RobotModel, curve, tool: str | np.ndarray = 
     beyond the minimum-norm choice (ToolRollOptions.roll_bias_rad_per_mm; 0 = the published method's
     roll).  `refine_algorithm="minimax"` refines on the epigraph of the minimum (NLopt COBYLA with
     one constraint per station), which keeps following the several stations that bind together at
-    the optimum.  Curve 1 on the M-710iC/70: 341 mm/s with neither, 363 with both."""
+    the optimum.  Curve 1 on the M-710iC/70: 341 mm/s with neither, 363 with both.
+
+    `orientation_turn` (see :func:`curvetrack.pipeline.orientation_turn_budget`) caps the maximised
+    limit by the controller's orientation turn budget for the program's moves: the roll, whose second
+    derivative adds to the rotation-rate jumps at the waypoints, is then chosen against it too."""
     t_start = time.perf_counter()
     problem, P, N, first, count, branch_list = search_problem(
         robot, tool, curve, runout_mm, search_points, limit_margin_rad, wrist_margin_rad, tool_roll, branches,
-        "optimize_placement", roll_bias_knots)
+        "optimize_placement", roll_bias_knots, orientation_turn)
     n = int(problem.decision_size)  # decision entries: pose, theta, roll-bias knots (the branch comes after)
     if popsize < 2 or maxiter < 0 or threads < 0:
         raise _core.InvalidInputError("optimize_placement: popsize >= 2, maxiter >= 0 and threads >= 0 are required")
@@ -372,11 +397,13 @@ def fixed_pose_placement(robot: _core.RobotModel, curve, part_pose: np.ndarray, 
                          search_points: int = 500, branches: Optional[Sequence[int]] = None, roll_samples: int = 72,
                          limit_margin_rad: float = 0.2, wrist_margin_rad: float = 0.1, threads: int = 2,
                          runout_mm: float = 0.0, profile_points: Optional[int] = None,
-                         tool_roll: Optional[ToolRollOptions] = None) -> PlacementResult:
+                         tool_roll: Optional[ToolRollOptions] = None,
+                         orientation_turn: Optional[OrientationTurnBudget] = None) -> PlacementResult:
     """Redundancy resolution for a part whose pose is given (a fixture the cell already has): only the
     initial tool roll and the IK branch are searched, for the highest minimum path-speed limit.  The
     roll is sampled at `roll_samples` values over [-pi, pi) on every branch, the best candidate refined
-    by a bounded scalar search, and the full curve resolved.  `part_pose`: 4x4, curve frame -> base (mm).
+    by a bounded scalar search, and the full curve resolved.  `part_pose`: 4x4, curve frame -> base (mm);
+    `orientation_turn` as in :func:`optimize_placement`.
     UnreachableError, naming the best candidate's reason, when no roll and branch track the curve."""
     t_start = time.perf_counter()
     T = np.asarray(part_pose, dtype=float)
@@ -389,7 +416,7 @@ def fixed_pose_placement(robot: _core.RobotModel, curve, part_pose: np.ndarray, 
         raise _core.InvalidInputError("fixed_pose_placement: roll_samples must be at least 4")
     problem, P, N, first, count, branch_list = search_problem(
         robot, tool, curve, runout_mm, search_points, limit_margin_rad, wrist_margin_rad, tool_roll, branches,
-        "fixed_pose_placement")
+        "fixed_pose_placement", orientation_turn=orientation_turn)
     thetas = np.linspace(-np.pi, np.pi, int(roll_samples), endpoint=False)
     X = np.tile(problem.decision_of(T, 0.0), (len(thetas) * len(branch_list), 1))
     X[:, 6] = np.repeat(thetas, len(branch_list))

@@ -45,7 +45,11 @@ def _placement(p) -> dict:
             "branch": p.branch.label, "roll_bias_rad_per_mm": np.asarray(p.roll_bias_rad_per_mm, dtype=float).tolist(),
             "min_speed_limit_mm_s": float(p.min_speed_limit_mm_s),
             "uniform_speed_mm_s": float(p.uniform_speed_mm_s),
-            "max_tracking_error_mm": float(p.tool_roll.max_position_error_mm)}
+            "max_tracking_error_mm": float(p.tool_roll.max_position_error_mm),
+            # The controller's orientation turn budget that capped min_speed_limit_mm_s (None: joint limits only).
+            "orientation_turn": None if p.orientation_turn is None else {
+                "rate_deg_s": p.orientation_turn.rate_deg_s, "rate_per_mm_deg_s": p.orientation_turn.rate_per_mm_deg_s,
+                "segment_length_mm": p.orientation_turn.segment_length_mm, "window_mm": p.orientation_turn.window_mm}}
 
 
 def job_report(job, *, robot: str, curve: str, tool: str) -> dict:

@@ -13,6 +13,7 @@
 #include "curvetrack/redundancy/box_qp.hpp"
 #include "curvetrack/curve_library.hpp"
 #include "curvetrack/poe_kinematics.hpp"
+#include "curvetrack/redundancy/orientation_turn.hpp"
 #include "curvetrack/redundancy/placement.hpp"
 #include "curvetrack/redundancy/speed_limits.hpp"
 #include "curvetrack/redundancy/tool_roll.hpp"
@@ -505,4 +506,122 @@ TEST(RedundancyPlacement, WristMarginPenalisesNearSingularCandidates) {
   PlacementOptions bad;
   bad.wrist_margin_rad = 2.0;
   EXPECT_THROW(PlacementProblem(r, r.tool("paint_gun").flange_T_tcp, P, N, bad), InvalidInputError);
+}
+
+TEST(RedundancyOrientationTurn, LimitIsTheBudgetOverTheRateJumpOfMovesOfOneLength) {
+  // Tool turning about a fixed axis by theta(s) = c s^2 / 2 (rad): moves of length L through s have
+  // rates c (s - L/2) and c (s + L/2), a jump of c L at every point, so the limit is (a + b w) / (c L).
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const Eigen::Vector3d axis = Eigen::Vector3d(U(rng), U(rng), U(rng)).normalized();
+  const Eigen::Quaterniond r0(Eigen::AngleAxisd(0.7, Eigen::Vector3d(U(rng), U(rng), U(rng)).normalized()));
+  const int n = 401;
+  Eigen::VectorXd s(n);
+  std::vector<Eigen::Quaterniond> R(n), Rlin(n);
+  const double c = 2e-5;  // rad/mm^2: the rate grows by 0.0011 deg/mm per mm
+  for (int i = 0; i < n; ++i) {
+    s[i] = 0.5 * i + 0.01 * std::sin(1.3 * i);  // a slightly uneven grid
+    R[i] = r0 * Eigen::Quaterniond(Eigen::AngleAxisd(0.5 * c * s[i] * s[i], axis));
+    Rlin[i] = r0 * Eigen::Quaterniond(Eigen::AngleAxisd(0.004 * s[i], axis));  // constant rate: no jump
+  }
+  OrientationTurnBudget b{20.0, 0.88, 5.0, 2.5};
+  ASSERT_TRUE(b.active());
+  const Eigen::VectorXd v = orientation_turn_speed_limits(R, s, b);
+  const double expect = (20.0 + 0.88 * 2.5) * M_PI / 180.0 / (c * 5.0);
+  int checked = 0;
+  for (int i = 0; i < n; ++i) {
+    if (s[i] - 5.0 < s[0] || s[i] + 5.0 > s[n - 1]) {
+      EXPECT_TRUE(std::isinf(v[i])) << i;  // no move fits before or after
+    } else {
+      // The slerp between grid points turns linearly in s where theta is quadratic: a chord error of
+      // at most c h^2 / 8 at each end of the moves (h = 0.5 mm), against the jump's c L^2.
+      EXPECT_NEAR(v[i] / expect, 1.0, 2.0 * 0.25 / 8.0 / 25.0) << i;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 350);
+  // Doubling the move length doubles the jump; the window's share of the budget grows with it.
+  OrientationTurnBudget b10{20.0, 0.88, 10.0, 5.0};
+  const Eigen::VectorXd v10 = orientation_turn_speed_limits(R, s, b10);
+  EXPECT_NEAR(v10[200] / v[200], (20.0 + 0.88 * 5.0) / (20.0 + 0.88 * 2.5) / 2.0, 1e-4);
+  // A constant rate has no jumps; an inactive budget limits nothing.
+  EXPECT_TRUE(orientation_turn_speed_limits(Rlin, s, b).array().isInf().all());
+  EXPECT_TRUE(orientation_turn_speed_limits(R, s, OrientationTurnBudget{}).array().isInf().all());
+  EXPECT_TRUE(orientation_turn_speed_limits(R, s, OrientationTurnBudget{20.0, 0.88, 0.0, 0.0}).array().isInf().all());
+  // Bad input is named.
+  const auto message = [&](const OrientationTurnBudget& bb, const Eigen::VectorXd& ss) {
+    try {
+      orientation_turn_speed_limits(R, ss, bb);
+    } catch (const InvalidInputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(message({-1.0, 0.88, 5.0, 2.5}, s).find("rate_deg_s"), std::string::npos);
+  EXPECT_NE(message({20.0, std::nan(""), 5.0, 2.5}, s).find("rate_per_mm_deg_s"), std::string::npos);
+  EXPECT_NE(message({20.0, 0.88, 5.0, 3.0}, s).find("window_mm"), std::string::npos);
+  EXPECT_NE(message({20.0, 0.88, -5.0, 0.0}, s).find("segment_length_mm"), std::string::npos);
+  Eigen::VectorXd bad = s;
+  bad[100] = bad[99];
+  EXPECT_NE(message(b, bad).find("point 100"), std::string::npos);
+  bad = s;
+  bad[7] = std::nan("");
+  EXPECT_NE(message(b, bad).find("point 7"), std::string::npos);
+  EXPECT_NE(message(b, s.head(n - 1)).find("400 arc-length values"), std::string::npos);
+}
+
+TEST(RedundancyOrientationTurn, PlacementMaximisesTheCappedLimitAndTheCapIsTheProfilesMinimum) {
+  const RobotModel r = RobotModel::load("abb_irb6640_180_255", kSearch);
+  const Pose tool = r.tool("paint_gun").flange_T_tcp;
+  Points3 P, N;
+  curve1(300, P, N);
+  PlacementOptions capped;
+  capped.orientation_turn = OrientationTurnBudget{20.0, 0.88, 5.0, 2.5};
+  const PlacementProblem plain(r, tool, P, N), with_budget(r, tool, P, N, capped);
+  const Decision x = plain.decision_of(curve1_pose(centre_for(r), P), 0.0);
+  int b = 0;
+  for (; b < 8; ++b)
+    if (plain.evaluate(x, IkBranch{(b & 4) == 0, (b & 2) == 0, (b & 1) != 0}).feasible) break;
+  ASSERT_LT(b, 8);
+  const IkBranch branch{(b & 4) == 0, (b & 2) == 0, (b & 1) != 0};
+  const CandidateDetail d0 = plain.evaluate_detail(x, branch), d1 = with_budget.evaluate_detail(x, branch);
+  ASSERT_TRUE(d1.result.feasible);
+  EXPECT_EQ(d0.speed.orientation_turn_limit_mm_s.size(), 0);
+  ASSERT_EQ(d1.speed.orientation_turn_limit_mm_s.size(), d1.speed.speed_limit_mm_s.size());
+  // The same joint path; the capped profile is the pointwise minimum of the joint limits and the cap,
+  // computed here again from the flange orientations (the tool's fixed rotation does not matter).
+  EXPECT_EQ((d0.tool_roll.joints - d1.tool_roll.joints).cwiseAbs().maxCoeff(), 0.0);
+  const Eigen::VectorXd s = arc_length(d0.positions);
+  const Eigen::VectorXd cap =
+      orientation_turn_speed_limits(PoeKinematics(r, Pose::Identity()), d0.tool_roll.joints, s, capped.orientation_turn);
+  double lowest = std::numeric_limits<double>::infinity();
+  for (Eigen::Index i = 0; i < cap.size(); ++i) {
+    if (std::isinf(cap[i]))
+      EXPECT_TRUE(std::isinf(d1.speed.orientation_turn_limit_mm_s[i])) << i;
+    else
+      EXPECT_NEAR(d1.speed.orientation_turn_limit_mm_s[i], cap[i], 1e-6 * cap[i]) << i;
+    const double v = std::min(d0.speed.speed_limit_mm_s[i], cap[i]);
+    EXPECT_NEAR(d1.speed.speed_limit_mm_s[i], v, 1e-6 * v) << i;
+    lowest = std::min(lowest, v);
+  }
+  EXPECT_NEAR(d1.result.min_speed_mm_s, lowest, 1e-6 * lowest);
+  EXPECT_NEAR(-d1.result.objective, lowest, 1e-6 * lowest);
+  EXPECT_LE(d1.result.min_speed_mm_s, d0.result.min_speed_mm_s);
+  // The cap binds somewhere on curve 1 at this roll (its normal turns up to 0.65 deg/mm near the end).
+  EXPECT_LT(cap.minCoeff(), d0.speed.speed_limit_mm_s.maxCoeff());
+  // cap_speed_limits names its problems; a bad budget is named by the options.
+  SpeedLimitProfile p = d0.speed;
+  EXPECT_THROW(cap_speed_limits(p, cap.head(3)), InvalidInputError);
+  Eigen::VectorXd nan_cap = cap;
+  nan_cap[5] = std::nan("");
+  EXPECT_THROW(cap_speed_limits(p, nan_cap), InvalidInputError);
+  PlacementOptions bad;
+  bad.orientation_turn = OrientationTurnBudget{20.0, 0.88, 5.0, 4.0};
+  try {
+    PlacementProblem(r, tool, P, N, bad);
+    ADD_FAILURE() << "a window wider than half a move was accepted";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("PlacementOptions: orientation turn budget: window_mm"), std::string::npos)
+        << e.what();
+  }
 }

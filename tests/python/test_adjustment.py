@@ -156,7 +156,9 @@ def test_job_lengthens_the_run_outs_while_the_speed_they_allow_keeps_rising(abb,
     # A speed found with given run-outs is capped by them: the job retries with run-outs for the new
     # speed while that goes faster and the run-outs grow by more than 10 %, at most three times.  5 mm
     # MoveL: the 10 mm ones slow at their junctions' rotation-rate jumps (orientation turn budget) below
-    # the speed their run-outs allow, so no retry goes faster there.
+    # the speed their run-outs allow, so no retry goes faster there.  The placement without the
+    # orientation turn budget: with it, this 3-generation search finds a placement whose first retry
+    # goes no faster, and the retries after a faster one are what is tested here.
     asked = []
 
     def ramp_stand_in(robot, tool, speed_mm_s, margin=1.2):
@@ -165,7 +167,7 @@ def test_job_lengthens_the_run_outs_while_the_speed_they_allow_keeps_rising(abb,
 
     monkeypatch.setattr(pipeline, "ramp_runout_mm", ramp_stand_in)
     job = pipeline.run_job(abb, ct.builtin_curve("curve1", points=3000), generations=3, primitives="movel",
-                           segment_length_mm=5.0, extension_mm=20.0, tolerance_mm_s=25.0)
+                           segment_length_mm=5.0, extension_mm=20.0, tolerance_mm_s=25.0, orientation_turn=False)
     first, retries = job.forms[0], job.forms[1:]
     assert 2 <= len(retries) <= 3  # here: 40 mm, faster, then 58 mm for that speed
     assert [r.runout_mm for r in retries] == [round(60.0 * (v / 500.0) ** 2) for v in asked[:len(retries)]]

@@ -380,3 +380,46 @@ def test_roll_bias_and_minimax_refinement_raise_the_speed_limit(fanuc):
     assert r.objective < 1.01 * f0 and np.any(np.asarray(r.x)[7:] != 0)  # at least 1 % faster, by the bias
     with pytest.raises(ValueError, match="minimax"):
         p4.refine(x, branch, p4.search_box(), 10, "simplex", step)
+
+
+def test_orientation_turn_budget_caps_the_searched_limit_and_the_roll_is_chosen_against_it():
+    """The controller's orientation turn budget (ABB) as a path-speed limit: the placement search
+    maximises the lower of it and the joint limits, and finds a better trade than the roll chosen
+    without it (curve 1 in 5 mm moves: its normal turns up to 0.65 deg/mm near the end)."""
+    from curvetrack import pipeline
+
+    abb, fanuc = ct.load_robot("abb_irb6640_180_255"), ct.load_robot("fanuc_m710ic_70")
+    budget = pipeline.orientation_turn_budget(abb, "paint_gun", 5.0)
+    assert (budget.rate_deg_s, budget.rate_per_mm_deg_s, budget.segment_length_mm) == (20.0, 0.88, 5.0)
+    assert budget.window_mm == pytest.approx(2.5) and budget.active
+    assert not pipeline.orientation_turn_budget(fanuc, "paint_gun", 5.0).active  # no budget in that profile
+    with pytest.raises(ValueError, match="segment_length_mm"):
+        pipeline.orientation_turn_budget(abb, "paint_gun", 0.0)
+    with pytest.raises(ct.InvalidInputError, match="window_mm"):
+        placement.OrientationTurnBudget(20.0, 0.88, 5.0, 3.0)
+    curve = curve1(300)
+    kw = dict(seed=5, search_points=300, popsize=8, maxiter=25, refine_evaluations=60, threads=2, runout_mm=100.0)
+    plain = placement.optimize_placement(abb, curve, **kw)
+    capped = placement.optimize_placement(abb, curve, orientation_turn=budget, **kw)
+
+    def both_limits(result):
+        idx = result.profile_indices
+        q, s = result.joints[idx], result.arc_length[idx]
+        return (placement.path_speed_limits(abb, q, s).speed_limit_mm_s,
+                R.orientation_turn_speed_limits(abb, q, s, budget))
+
+    assert plain.orientation_turn is None and len(plain.profile.orientation_turn_limit_mm_s) == 0
+    joint, cap = both_limits(capped)
+    assert capped.orientation_turn.segment_length_mm == 5.0
+    np.testing.assert_allclose(capped.profile.orientation_turn_limit_mm_s, cap, rtol=1e-9)
+    np.testing.assert_allclose(capped.profile.speed_limit_mm_s, np.minimum(joint, cap), rtol=1e-9)
+    assert capped.min_speed_limit_mm_s == pytest.approx(np.minimum(joint, cap).min(), rel=1e-9)
+    joint0, cap0 = both_limits(plain)
+    plain_capped = np.minimum(joint0, cap0).min()
+    # This small search: 421.3 mm/s for the roll chosen without the budget (its joint limits allow
+    # 423.7), 436.2 with it; the main job's full search: 460.4 -> 516.2 (joint limits 548.8 -> 533.0).
+    assert capped.min_speed_limit_mm_s > 1.02 * plain_capped
+    # The same cap through the helper the results use.
+    prof = placement.speed_limit_profile(abb, plain.joints[plain.profile_indices], plain.arc_length[plain.profile_indices],
+                                         budget)
+    assert prof.min_speed_limit_mm_s == pytest.approx(plain_capped, rel=1e-9)

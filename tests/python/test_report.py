@@ -42,6 +42,11 @@ def test_run_writes_programs_and_a_report_that_agree(tmp_path, capsys):
     assert report["speed_ratio"] == pytest.approx(ours["speed_mm_s"] / base["speed_mm_s"])
     assert any(t["passed"] for t in ours["trials"]) and any(not t["passed"] for t in ours["trials"])
     assert report["placement"]["min_speed_limit_mm_s"] > report["baseline_placement"]["min_speed_limit_mm_s"]
+    # Both placements' limits are capped by the IRB 6640's orientation turn budget for the first form's
+    # 10 mm moves (the window: half a move).
+    for key in ("placement", "baseline_placement"):
+        assert report[key]["orientation_turn"] == {"rate_deg_s": 20.0, "rate_per_mm_deg_s": 0.88,
+                                                   "segment_length_mm": 10.0, "window_mm": 5.0}
     assert np.allclose(np.asarray(report["placement"]["part_pose"])[3], [0, 0, 0, 1])
     # The RAPID module holds one move per primitive of the adjusted program.
     mod = (out / "my-part_adjusted_program.mod").read_text()

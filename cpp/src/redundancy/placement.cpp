@@ -39,6 +39,11 @@ void PlacementOptions::validate() const {
     throw InvalidInputError("PlacementOptions: roll_bias_knots must be in 0..16");
   if (!(roll_bias_bound_rad_per_mm > 0) || !std::isfinite(roll_bias_bound_rad_per_mm))
     throw InvalidInputError("PlacementOptions: roll_bias_bound_rad_per_mm must be finite and > 0");
+  try {
+    orientation_turn.validate();
+  } catch (const InvalidInputError& e) {
+    throw InvalidInputError(std::string("PlacementOptions: ") + e.what());
+  }
 }
 
 void PlacementProblem::check_decision(const Decision& x, const char* what) const {
@@ -171,6 +176,8 @@ CandidateResult PlacementProblem::evaluate_into(const Decision& x, const IkBranc
     }
   }
   SpeedLimitProfile sp = path_speed_limits(robot_, tr.joints, s_);
+  if (options_.orientation_turn.active())
+    cap_speed_limits(sp, orientation_turn_speed_limits(solver_.kinematics(), tr.joints, s_, options_.orientation_turn));
   r.feasible = true;
   r.min_speed_mm_s = sp.min_speed_limit_mm_s;
   r.uniform_speed_mm_s = sp.uniform_speed_mm_s;

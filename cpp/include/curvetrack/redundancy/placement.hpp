@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "curvetrack/redundancy/orientation_turn.hpp"
 #include "curvetrack/redundancy/speed_limits.hpp"
 #include "curvetrack/redundancy/tool_roll.hpp"
 
@@ -41,6 +42,9 @@ struct PlacementOptions {
   double floor_z_mm = 0.0;        ///< every placed curve point must have z >= floor_z_mm
   int roll_bias_knots = 0;        ///< K roll-bias decision variables (0 = the minimum-norm roll only), 0..16
   double roll_bias_bound_rad_per_mm = 0.03;  ///< their search box: |b_k| <= this
+  /// The controller's orientation turn budget for the program's moves (orientation_turn.hpp): when
+  /// active, it caps the path-speed limit the search maximises (inactive by default).
+  OrientationTurnBudget orientation_turn;
   void validate() const;
 };
 

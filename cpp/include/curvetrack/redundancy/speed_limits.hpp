@@ -23,6 +23,9 @@ struct SpeedLimitProfile {
   Eigen::VectorXd controllable_mm_s;      ///< backward pass: the largest speed from which the rest is feasible
   /// sqrt(min(controllable, reachable)): the highest speed of any admissible traversal at each point
   Eigen::VectorXd speed_limit_mm_s;
+  /// The orientation turn budget's cap per point when one was applied (orientation_turn.hpp), which
+  /// then also bounds speed_limit_mm_s; empty otherwise.
+  Eigen::VectorXd orientation_turn_limit_mm_s;
   double min_speed_limit_mm_s = 0;        ///< min of speed_limit_mm_s
   int min_index = 0;                      ///< where it is reached
   double uniform_speed_mm_s = 0;          ///< v*
