@@ -17,6 +17,7 @@ void init_adjustment(py::module_& parent) {
       .def_readwrite("endpoint_gain_factor", &CompensationOptions::endpoint_gain_factor)
       .def_readwrite("breakpoint_gate_mm", &CompensationOptions::breakpoint_gate_mm)
       .def_readwrite("adjust_via", &CompensationOptions::adjust_via)
+      .def_readwrite("update_smoothing_mm", &CompensationOptions::update_smoothing_mm)
       .def("check", &CompensationOptions::check);
 
   py::class_<GradientOptions>(m, "GradientOptions", "The multi-peak gradient stage (differences through the emulator)")

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <algorithm>
 #include <memory>
+#include <random>
 
 #include "curvetrack/adjustment/error_compensation.hpp"
 #include "curvetrack/adjustment/speed_search.hpp"
@@ -73,6 +74,7 @@ TEST(WaypointAdjustment, ErrorDirectionStepMovesBreakpointsAgainstTheError) {
   o.position_gain = 0.5;
   o.orientation_gain = 0.0;
   o.adjust_via = false;
+  o.update_smoothing_mm = 0.0;  // the published rule: each breakpoint by its own error
   std::vector<WaypointUpdate> ups;
   const InverseKinematics ik(abb(), gun());
   const Program q = compensate_errors(p, ik, rep, ev.curve(), o, &ups);
@@ -115,6 +117,75 @@ TEST(WaypointAdjustment, ErrorDirectionStepMovesBreakpointsAgainstTheError) {
   const Program r = compensate_errors(p, ik, rep, ev.curve(), o);
   for (std::size_t i = 0; i < p.primitives.size(); ++i)
     if (std::find(near.begin(), near.end(), i) == near.end()) EXPECT_EQ(r.primitives[i], p.primitives[i]) << i;
+}
+
+// The smoothed update: on 5 mm moves each target moves by the Gaussian-weighted mean of its neighbours'
+// errors (arc-length distance, sigma update_smoothing_mm), which takes the sample-to-sample jitter of
+// the measured error out of the moves; breakpoints more than 4.3 sigma apart keep their own error.
+TEST(WaypointAdjustment, SmoothedUpdateAveragesTheNeighbouringBreakpointsErrors) {
+  const Program p = equal_movel_program(200);
+  const TrackingEvaluator ev(curve1().positions_mm, curve1().normals);
+  const Eigen::Index n = curve1().positions_mm.rows();
+  // A synthetic execution: a slowly varying offset plus a seeded per-sample jitter of 0.1 mm.
+  std::mt19937 rng(11);
+  std::normal_distribution<double> jitter(0.0, 0.1);
+  Points3 tcp = curve1().positions_mm;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double x = static_cast<double>(i) / static_cast<double>(n);
+    tcp.row(i) += Eigen::RowVector3d(0.4 * std::sin(6.0 * x) + jitter(rng), 0.3 * std::cos(4.0 * x) + jitter(rng),
+                                     jitter(rng));
+  }
+  const TrackingReport rep = ev.evaluate(Eigen::VectorXd::LinSpaced(n, 0.0, 2.0), tcp, curve1().normals);
+  const InverseKinematics ik(abb(), gun());
+  CompensationOptions own;
+  own.orientation_gain = 0.0;
+  own.update_smoothing_mm = 0.0;
+  CompensationOptions smooth = own;
+  smooth.update_smoothing_mm = 8.0;
+  std::vector<WaypointUpdate> u0, u1;
+  const Program q0 = compensate_errors(p, ik, rep, ev.curve(), own, &u0);
+  const Program q1 = compensate_errors(p, ik, rep, ev.curve(), smooth, &u1);
+  const std::vector<std::size_t> bps = breakpoint_primitives(p, ev.curve(), own.breakpoint_gate_mm);
+  ASSERT_EQ(u0.size(), bps.size());
+  ASSERT_EQ(u1.size(), bps.size());
+  const auto factor = [&](std::size_t k) { return (k == 0 || k + 1 == bps.size()) ? own.endpoint_gain_factor : 1.0; };
+  double kink0 = 0, kink1 = 0;
+  for (std::size_t k = 0; k < bps.size(); ++k) {
+    // Same samples and errors measured; the move is the weighted mean of the own-error moves.
+    ASSERT_EQ(u1[k].sample, u0[k].sample);
+    EXPECT_EQ(u1[k].position_error_mm, u0[k].position_error_mm);
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    double sum = 0;
+    for (std::size_t m = 0; m < bps.size(); ++m) {
+      const double d = (u0[m].s_mm - u0[k].s_mm) / 8.0;
+      if (std::abs(d) > 4.3) continue;
+      const double g = std::exp(-0.5 * d * d);
+      mean += g * u0[m].delta_position_mm / factor(m);
+      sum += g;
+    }
+    EXPECT_LT((u1[k].delta_position_mm - factor(k) * mean / sum).norm(), 1e-12) << k;
+    const std::size_t i = bps[k];
+    EXPECT_LT((q1.primitives[i].target.pose->position_mm - p.primitives[i].target.pose->position_mm -
+               u1[k].delta_position_mm).norm(), 1e-9) << k;
+    if (k > 0 && k + 1 < bps.size() && k > 1 && k + 2 < bps.size()) {
+      // Kinks between the moves: the second difference of the moves along the program.
+      kink0 += (u0[k + 1].delta_position_mm - 2.0 * u0[k].delta_position_mm + u0[k - 1].delta_position_mm).norm();
+      kink1 += (u1[k + 1].delta_position_mm - 2.0 * u1[k].delta_position_mm + u1[k - 1].delta_position_mm).norm();
+    }
+  }
+  EXPECT_LT(kink1, 0.2 * kink0);
+  // The greedy fit's breakpoints lie more than 4.3 sigma apart for a 1 mm sigma: the published moves.
+  const Program g = fitted_program(0.1, "v500", "z10", 100.0);
+  CompensationOptions narrow = own;
+  narrow.update_smoothing_mm = 1.0;
+  std::vector<WaypointUpdate> g0, g1;
+  compensate_errors(g, ik, rep, ev.curve(), own, &g0);
+  compensate_errors(g, ik, rep, ev.curve(), narrow, &g1);
+  ASSERT_EQ(g0.size(), g1.size());
+  // (The run-outs' targets match the curve's end samples, as the targets at its ends do.)
+  for (std::size_t k = 0; k + 1 < g0.size(); ++k)
+    if (g0[k + 1].sample != g0[k].sample) ASSERT_GT(std::abs(g0[k + 1].s_mm - g0[k].s_mm), 4.3) << k;
+  for (std::size_t k = 0; k < g0.size(); ++k) EXPECT_EQ(g1[k].delta_position_mm, g0[k].delta_position_mm) << k;
 }
 
 // The loop on the emulator (servo model on): curve 1 fitted at 0.02 mm, run at v50 / z1, where the
@@ -248,6 +319,9 @@ TEST(WaypointAdjustment, BadInputIsNamed) {
   o = AdjustmentOptions();
   o.stage1_min_improvement = 1.0;
   EXPECT_CONTAINS(message_of([&] { adj.run(p, o); }), "stage1_min_improvement");
+  o = AdjustmentOptions();
+  o.compensation.update_smoothing_mm = -2.0;
+  EXPECT_CONTAINS(message_of([&] { adj.run(p, o); }), "update_smoothing_mm");
   o = AdjustmentOptions();
   o.gradient.residual_window_mm = -1.0;
   EXPECT_CONTAINS(message_of([&] { adj.run(p, o); }), "residual_window_mm");

@@ -44,7 +44,8 @@ def test_adjustment_lowers_the_executed_error(abb, curve1_baseline):
         assert (a.type, a.speed.v_tcp_mm_s, a.zone.name) == (b.type, b.speed.v_tcp_mm_s, b.zone.name)
     text = A.format_history(result)
     assert "error direction" in text and text.count("\n") == len(rows)
-    # One step by hand: every breakpoint moves, the distance is a fraction of the error seen.
+    # One step by hand: every breakpoint moves, the distance is a fraction of the errors seen within the
+    # update's smoothing reach (4.3 sigma of arc length; the published rule: its own error).
     exe, rep = adj.measure(prog)
     ik = ct.InverseKinematics(abb, "paint_gun")
     ev = ct.TrackingEvaluator(placement.positions, placement.normals)
@@ -55,7 +56,9 @@ def test_adjustment_lowers_the_executed_error(abb, curve1_baseline):
         moved = np.asarray(stepped.primitives[u.primitive].target.pose)[:3, 3] - \
             np.asarray(prog.primitives[u.primitive].target.pose)[:3, 3]
         assert np.linalg.norm(moved) == pytest.approx(np.linalg.norm(u.delta_position_mm), abs=1e-9)
-        assert np.linalg.norm(u.delta_position_mm) <= 2.0 * 0.8 * u.position_error_mm + 1e-9
+        reach = 4.3 * A.CompensationOptions().update_smoothing_mm
+        seen = max(w.position_error_mm for w in targets if abs(w.s_mm - u.s_mm) <= reach + 1e-9)
+        assert np.linalg.norm(u.delta_position_mm) <= 2.0 * 0.8 * seen + 1e-9
 
 
 def test_speed_search_brackets_the_fastest_passing_speed(abb, curve1_baseline):

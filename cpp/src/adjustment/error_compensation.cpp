@@ -108,6 +108,7 @@ void CompensationOptions::check() const {
   check_range(orientation_gain, 0.0, 2.0, false, true, "orientation_gain");
   check_range(endpoint_gain_factor, 1.0, 2.0, false, false, "endpoint_gain_factor");
   check_range(breakpoint_gate_mm, 0.0, std::numeric_limits<double>::max(), true, false, "breakpoint_gate_mm");
+  check_range(update_smoothing_mm, 0.0, std::numeric_limits<double>::max(), false, false, "update_smoothing_mm");
 }
 
 void AdjustmentOptions::check() const {
@@ -146,21 +147,56 @@ Program compensate_errors(const Program& program, const InverseKinematics& ik, c
   }
   if (updates) updates->clear();
   Program out = program;
-  // One point (target or circle point) of primitive i.
-  auto move_point = [&](std::size_t i, bool via, double factor) {
+  // The error (position, normal rotation vector) at the counted sample nearest to a point.
+  struct Measured {
+    Eigen::Index sample;
+    Eigen::Vector3d v, w;
+  };
+  auto measure_at = [&](const Target& tgt) {
+    const Eigen::Index k = nearest_counted_sample(s, tgt.pose->position_mm);
+    return Measured{k, s.nearest_mm.row(k).transpose() - s.tcp_mm.row(k).transpose(),
+                    rotation_between(s.tool_z.row(k).transpose().normalized(),
+                                     s.desired_normal.row(k).transpose().normalized())};
+  };
+  // The targets' errors, and what each moves by: their Gaussian-weighted mean over the neighbouring
+  // targets by arc length (update_smoothing_mm; the weights fall below 1e-4 beyond 4.3 sigma).
+  std::vector<Measured> measured;
+  measured.reserve(bps.size());
+  for (std::size_t i : bps) measured.push_back(measure_at(program.primitives[i].target));
+  std::vector<Eigen::Vector3d> move_v(bps.size()), move_w(bps.size());
+  const double sigma = options.update_smoothing_mm;
+  for (std::size_t n = 0; n < bps.size(); ++n) {
+    if (!(sigma > 0)) {
+      move_v[n] = measured[n].v;
+      move_w[n] = measured[n].w;
+      continue;
+    }
+    Eigen::Vector3d sv = Eigen::Vector3d::Zero(), sw = Eigen::Vector3d::Zero();
+    double sum = 0.0;
+    const double s_n = s.s_mm[measured[n].sample];
+    for (std::size_t m = 0; m < bps.size(); ++m) {
+      const double d = (s.s_mm[measured[m].sample] - s_n) / sigma;
+      if (std::abs(d) > 4.3) continue;
+      const double g = std::exp(-0.5 * d * d);
+      sv += g * measured[m].v;
+      sw += g * measured[m].w;
+      sum += g;
+    }
+    move_v[n] = sv / sum;
+    move_w[n] = sw / sum;
+  }
+  // One point (target or circle point) of primitive i, moved by (v, w) times the gains and `factor`.
+  auto move_point = [&](std::size_t i, bool via, double factor, const Measured& e, const Eigen::Vector3d& v,
+                        const Eigen::Vector3d& w) {
     Target& tgt = via ? *out.primitives[i].via : out.primitives[i].target;
     const Pose T0 = tgt.pose->to_pose();
-    const Eigen::Index k = nearest_counted_sample(s, T0.translation());
     WaypointUpdate u;
     u.primitive = i;
     u.via = via;
-    u.sample = k;
-    u.s_mm = s.s_mm[k];
-    const Eigen::Vector3d v = s.nearest_mm.row(k).transpose() - s.tcp_mm.row(k).transpose();
-    const Eigen::Vector3d w = rotation_between(s.tool_z.row(k).transpose().normalized(),
-                                               s.desired_normal.row(k).transpose().normalized());
-    u.position_error_mm = v.norm();
-    u.normal_error_rad = w.norm();
+    u.sample = e.sample;
+    u.s_mm = s.s_mm[e.sample];
+    u.position_error_mm = e.v.norm();
+    u.normal_error_rad = e.w.norm();
     u.delta_position_mm = factor * options.position_gain * v;
     u.delta_rotation_rad = factor * options.orientation_gain * w;
     Pose T = T0;
@@ -189,9 +225,11 @@ Program compensate_errors(const Program& program, const InverseKinematics& ik, c
     const std::size_t i = bps[n];
     const double factor = (n == 0 || n + 1 == bps.size()) ? options.endpoint_gain_factor : 1.0;
     if (options.adjust_via && out.primitives[i].type == MotionType::MoveC && out.primitives[i].via &&
-        out.primitives[i].via->pose)
-      move_point(i, true, 1.0);
-    move_point(i, false, factor);
+        out.primitives[i].via->pose) {
+      const Measured e = measure_at(*program.primitives[i].via);
+      move_point(i, true, 1.0, e, e.v, e.w);
+    }
+    move_point(i, false, factor, measured[n], move_v[n], move_w[n]);
   }
   return out;
 }

@@ -14,7 +14,10 @@
 //     w_b = axis * angle of the rotation taking the executed tool z at i(b) onto the desired normal there;
 //   * p_b += gamma_v v_b and R_b <- Rot(gamma_w w_b) R_b (base frame), both gains x endpoint_gain_factor at
 //     the first and the last breakpoint (the published code applies the update twice there: the ends have
-//     a neighbour on one side only);
+//     a neighbour on one side only); ours moves each target by the Gaussian-weighted mean of v and w
+//     over the targets within a few update_smoothing_mm of arc length (8 mm; the published rule for
+//     breakpoints further apart than that, as the greedy fits' are), which keeps the measured error's
+//     sample-to-sample jitter from turning into kinks between dense moves;
 //   * the joints follow by IK nearest the previous joints (the arm configuration stays).
 // Gradient stage (GradientOptions): the worst error peaks, differentiated through the emulator itself;
 // the residual holds each peak's +-residual_window_mm neighbourhood too.
@@ -55,6 +58,15 @@ struct CompensationOptions {
   /// Also move MoveC circle points (the published method keeps them fixed).  On by default: on curve 1
   /// (greedy MoveC program, v300 z10) the adjusted max error is 1.08 mm with it, 2.64 mm without.
   bool adjust_via = true;
+  /// Each target moves by the Gaussian-weighted mean (this sigma, mm of arc length) of the errors
+  /// measured at the neighbouring target breakpoints, itself included; 0 = its own error only (the
+  /// published rule).  Why: one sample per breakpoint measures the error with the executed path's
+  /// sample-to-sample jitter, and waypoints a few mm apart moved by their own errors turn it into
+  /// kinks between the moves, which the controller slows at and deflects in: curve 1 in 5 mm MoveL
+  /// (IRB 6640, z10, speeds 460 to 556 mm/s in steps of 12) passes up to 484 and then speckled (496-520
+  /// fail, 532 passes) with 0, every speed up to 520 with 8 mm.  Breakpoints much further apart than sigma (the greedy fits' 20-40 mm
+  /// moves) keep the published update.  Circle points keep their own error.
+  double update_smoothing_mm = 8.0;
   void check() const;                 ///< InvalidInputError naming the field
 };
 
