@@ -161,8 +161,9 @@ def fastest_speed(robot, placement: PlacementResult, program: Program, tool: str
     """Highest programmed speed (mm/s) at which `program` (for `placement`'s curve) meets the tracking spec
     on the controller emulator, with waypoint adjustment at every trial speed (``adjust``) or without (the
     industry-practice speed bisection).  The bracket tops out at 1.5x the placement's minimum path-speed
-    limit under the joint limits unless `max_speed_mm_s` is given.  `spec`: the pass/fail thresholds (default: the product spec,
-    0.5 mm, 3 deg, speed cv 5 %); the adjustment aims at its position threshold."""
+    limit under the joint limits unless `max_speed_mm_s` is given.  `spec`: the pass/fail thresholds
+    (default: the product spec, 0.5 mm, 3 deg, speed cv 5 %); the adjustment aims at its position
+    threshold."""
     o = options or adjustment.SpeedSearchOptions()
     o.adjust = adjust
     o.tolerance_mm_s = tolerance_mm_s
