@@ -12,13 +12,10 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// Rotation vector (rad) of a unit quaternion, the short way round.
-Eigen::Vector3d rotation_vector(Eigen::Quaterniond q) {
-  if (q.w() < 0) q.coeffs() = -q.coeffs();
-  const Eigen::Vector3d v = q.vec();
-  const double sn = v.norm();
-  if (sn < 1e-12) return 2.0 * v;
-  return (2.0 * std::atan2(sn, q.w()) / sn) * v;
+// Rotation vector (rad) of a unit quaternion, the short way round (Eigen keeps the angle in [0, pi]).
+Eigen::Vector3d rotation_vector(const Eigen::Quaterniond& q) {
+  const Eigen::AngleAxisd aa(q);
+  return aa.axis() * aa.angle();
 }
 
 // Orientation at arc length x by slerp between the path's points; `k` is a cursor that only moves
