@@ -75,6 +75,8 @@ void init_controller(py::module_& m) {
       .def_readwrite("servo_tangential_speed_softening", &ControllerProfile::servo_tangential_speed_softening)
       .def_readwrite("servo_tangential_softening_exponent", &ControllerProfile::servo_tangential_softening_exponent)
       .def_readwrite("servo_arc_speed_exponent", &ControllerProfile::servo_arc_speed_exponent)
+      .def_readwrite("servo_arc_binormal_compliance_s2", &ControllerProfile::servo_arc_binormal_compliance_s2)
+      .def_readwrite("servo_curvature_smoothing_s", &ControllerProfile::servo_curvature_smoothing_s)
       .def_readwrite("servo_along_path_lead_share", &ControllerProfile::servo_along_path_lead_share)
       .def_readwrite("servo_tangential_softening_window_s", &ControllerProfile::servo_tangential_softening_window_s)
       .def_readwrite("servo_swing_inertia_radius_mm", &ControllerProfile::servo_swing_inertia_radius_mm)

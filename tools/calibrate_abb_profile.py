@@ -93,6 +93,11 @@ Only the recordings in --data are used (the shared RobotStudio logs, ../shared/r
     the path mismatch hardly moves, and a lag shows whole, so the stops' timing stays): a scan of
     --share-grid on the median speed-profile difference (spd of bench/fidelity.py, RMS over arc length /
     commanded speed) summed over v300..vmax.
+17. (--curvature-arc-only, on the profile as it is) servo.curvature_smoothing_s (the curvature part's
+    q''(s) averaged over a Gaussian window in time, weighted by s'^2) x servo.arc_binormal_compliance_s2
+    (circle interiors leave their plane along n x t by K_b v^2 / R): a grid of --smoothing-grid x
+    --binormal-grid on the whole objective with the max-error term as in step 12 (neither moves the
+    cycle times), all runs at v300..vmax.
 The net delay (0.022 s) does not change any metric measured from the motion start and is not fitted.
 Prints the fitted values (and with --write updates the yaml in place).  Needs the staged curvetrack
 package on PYTHONPATH and bench/fidelity.py (imported from the repository).
@@ -436,6 +441,15 @@ def tangential_softening_scan(ctxs, softenings, exponents, windows) -> dict:
                 tangential_softening_window_s=float(best["servo_tangential_softening_window_s"]))
 
 
+def curvature_arc_scan(ctxs, smoothings, binormals) -> dict:
+    """Step 17: the curvature smoothing and the arcs' out-of-plane term, on one grid (both act on the
+    corners' and arcs' deflection)."""
+    settings = [{"servo_curvature_smoothing_s": c, "servo_arc_binormal_compliance_s2": k} for c in smoothings for k in binormals]
+    best = profile_scan(ctxs, settings, cycle_time=True, max_error_to_target=True)
+    return dict(curvature_smoothing_s=float(best["servo_curvature_smoothing_s"]),
+                arc_binormal_compliance_s2=float(best["servo_arc_binormal_compliance_s2"]))
+
+
 def lead_share_scan(ctxs, shares) -> dict:
     """Step 16: the along-path lead share by the speed profile (the path's shape does not change; the
     whole objective is printed too, to see the cycle times stay)."""
@@ -654,6 +668,9 @@ def main() -> int:
     ap.add_argument("--arm-ridge", type=float, default=0.01, help="step 15: ridge toward zero, relative to the normal matrix's mean diagonal")
     ap.add_argument("--lead-share-only", action="store_true", help="only step 16, on the profile as it is")
     ap.add_argument("--share-grid", default="0.4,0.5,0.6,0.7,0.8,1", help="step 16: along-path lead shares to scan")
+    ap.add_argument("--curvature-arc-only", action="store_true", help="only step 17, on the profile as it is")
+    ap.add_argument("--smoothing-grid", default="0,0.004,0.006,0.008,0.01,0.012", help="step 17: curvature smoothing sigmas (s; 0 = off)")
+    ap.add_argument("--binormal-grid", default="0,2e-5,3e-5,4e-5", help="step 17: arc out-of-plane compliances (s^2)")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes emulating the runs of each evaluation")
     ap.add_argument("--exclude", default="", help="comma-separated case names left out of the fit (to check it on them)")
     args = ap.parse_args()
@@ -668,6 +685,8 @@ def main() -> int:
     if args.arm_compliance_only:
         held = [F.CaseContext(args.data / c) for c in sorted(left_out)]
         values = arm_compliance_fit(ctxs, args.arm_iterations, args.arm_max_weight, args.arm_ridge, held)
+    elif args.curvature_arc_only:
+        values = curvature_arc_scan(ctxs, grid(args.smoothing_grid), grid(args.binormal_grid))
     elif args.lead_share_only:
         values = lead_share_scan(ctxs, grid(args.share_grid))
     elif args.arc_only:

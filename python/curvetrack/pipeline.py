@@ -308,7 +308,7 @@ def run_job(robot, curve, tool: str = "paint_gun", *, seed: int = 1, generations
 
     Forms (:func:`make_program`): ``primitives="auto"`` tries equally spaced MoveL of every length in
     `segment_length_mm` and the greedy MoveL-only fit at `fit_tolerance_mm` (on curve 1 / IRB 6640 it
-    reaches 536 mm/s, the 5 mm MoveL 527); ``"movel"`` the MoveL lengths only; ``"greedy"`` /
+    reaches 542 mm/s, the 5 mm MoveL 600); ``"movel"`` the MoveL lengths only; ``"greedy"`` /
     ``"greedy_movel"`` that one fit.  Both sides get every form (the industry practice picks its MoveL
     too, and the published baselines include greedy MoveL), and each side keeps its fastest (ties: the
     first).  `spec` sets the pass/fail thresholds of both sides (default: 0.5 mm, 3 deg, speed cv 5 %).

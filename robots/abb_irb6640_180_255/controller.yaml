@@ -86,6 +86,15 @@ servo:
   # model grows about linearly with the speed (movec_30_car 0.044 / 0.098 / 0.196 / 0.288 mm at v300 /
   # v500 / v1000 / v1500), the lines' plateaus keep to v^2.  Step 13: 1.0 / 1.25 / 1.5 / 1.75 / 2.0.
   arc_speed_exponent: 1.25
+  # Circle interiors also leave their plane along n x t (n toward the centre, t the direction of
+  # motion) by arc_binormal_compliance_s2 x v^2 / R: on the horizontal arcs the recorded path sits
+  # 1.4-1.6x further out of the plane than the joint-space model gives, v300 to v1500 alike.  A scan
+  # on the median and mean path mismatch (step 17: 0 / 2.5e-5 / 3e-5 / 3.5e-5 / 4e-5 s^2).
+  arc_binormal_compliance_s2: 3.0e-5
+  # The curvature part's q''(s) averaged over a Gaussian of this standard deviation in time, weighted
+  # by the squared speed (a wider, more symmetric response to corners; plateaus and arcs unchanged).
+  # Step 17: 0 / 4 / 8 / 12 / 16 ms.
+  curvature_smoothing_s: 0.008
   # J1's inertia grows with the square of the wrist centre's distance r from its axis: its torque
   # d/dt(I1 q1') has the part I1' q1', added to J1's curvature-part acceleration as 2 r r' q1' / R^2.
   # R = 1618 mm (median r over the runs) / sqrt(0.6), 0.6 from a scan of the term's weight applied to

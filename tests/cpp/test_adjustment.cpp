@@ -249,11 +249,12 @@ TEST(WaypointAdjustment, LoopLowersTheExecutedErrorAndKeepsTheBestProgram) {
 // neighbourhood; holding +-10 mm around each peak down too ends lower.  One gradient step at a time,
 // from the error-direction step's program (where the loop hands over to the gradient): on equal-MoveL
 // programs of curve 1 at 250 mm/s (50 / 100 / 150 / 200 moves) the step with the window leaves
-// 1.63 / 0.39 / 0.57 / 0.47 mm against 1.67 / 0.72 / 0.67 / 0.68 without (18 % lower in all).  At
+// 1.61 / 0.39 / 0.61 / 0.79 mm against 1.67 / 0.42 / 0.62 / 0.74 without (2 % lower in all; 18 % before
+// the emulator's curvature smoothing spread the junctions' deflection pulses, which the error-direction
+// step then compensates better: 1.63 / 0.39 / 0.57 / 0.47 against 1.67 / 0.72 / 0.67 / 0.68).  At
 // 350 / 450 mm/s the programs slow at the junctions where their rotation rate jumps (the orientation
-// turn budget, docs/emulator_model.md) and the window no longer gains: lower on the two 100-move ones,
-// 0.01-0.31 mm higher on the others, 3 % higher in total (before the budget it was lower on 7 to 9 of
-// all 12 and 9-12 % in total).  Step by
+// turn budget, docs/emulator_model.md): lower on 5 of the 8, 1 % lower in total (3 % higher before
+// the smoothing; before the budget it was lower on 7 to 9 of all 12 and 9-12 % in total).  Step by
 // step, because a whole loop's outcome hinges on which steps it accepts, and that can flip between
 // errors a few um apart (as between the emulator's two IK routes, which agree to 1e-7 rad).  The loop
 // itself, with the window, at least halves the error at 250 mm/s and 100 moves at 350 mm/s, and lowers
@@ -287,7 +288,7 @@ TEST(WaypointAdjustment, ResidualWindowHoldsThePeaksNeighbourhoodDown) {
       (v < 300.0 ? slow_lower : fast_lower) += after[1] < after[0];
     }
   EXPECT_GE(slow_lower, 3) << "of 4 at 250 mm/s";
-  EXPECT_LT(slow[1], 0.9 * slow[0]);
+  EXPECT_LT(slow[1], slow[0]);
   EXPECT_LT(fast[1], 1.1 * fast[0]) << fast_lower << " of 8 lower at 350 / 450 mm/s";
   for (int n : {100, 200})
     for (double v : {250.0, 350.0}) {

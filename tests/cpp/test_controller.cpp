@@ -436,6 +436,7 @@ ControllerProfile deflection_profile(const RobotModel& r, double w_rad_s) {
   prof.servo_tangential_softening_window_s = 0.0;
   prof.servo_compliance_matrix_s2.reset();       // per joint
   prof.servo_coupling_window_s = 0.0;
+  prof.servo_curvature_smoothing_s = 0.0;      // the curvature part sample by sample
   prof.servo_swing_inertia_radius_mm = 0.0;    // no J1 inertia-rate term
   prof.servo_arm_compliance.reset();            // no configuration-dependent arm compliance
   prof.servo_along_path_lead_share = 1.0;       // the joints as deflected, timing included
@@ -1215,11 +1216,98 @@ TEST(Controller, CouplingWindowGivesTheMatrixTheSlowCurvaturePartOnly) {
   EXPECT_CONTAINS(curvetrack::testing::message_of<InvalidInputError>([&] { slow_only.check(); }), "coupling_window_s");
 }
 
+TEST(Controller, CurvatureSmoothingAveragesTheJointPathsCurvatureOverAGaussianWindow) {
+  // A joint path whose curvature q''(s) steps from b1 to b2 at s_c, run at a constant 1.2 m/s after
+  // 10 samples at rest, unfiltered, the whole acceleration in the curvature part (C_t = 0 with the
+  // split): the deflection is C times the Gaussian-weighted mean of q'' v^2 over the window (the speed
+  // is constant while moving), the plateaus on either side keep C b v^2, the step spreads to both sides
+  // of s_c, and nothing moves while the reference rests.
+  const double dt = 0.004, v = 1200.0, sigma_s = 0.012, s_c = 62 * v * dt;  // the step on a sample
+  Vector6d e, b1, b2;
+  e << 1e-4, -2e-4, 3e-4, 5e-4, -4e-4, 6e-4;  // rad/mm
+  b1 << 2e-8, 1e-8, -3e-8, 0, 4e-8, -1e-8;    // rad/mm^2
+  b2 << -3e-8, 2e-8, 1e-8, 2e-8, -2e-8, 3e-8;
+  auto q_of = [&](double s) {
+    const double past = std::max(0.0, s - s_c);
+    return Vector6d(home() + e * s + 0.5 * b1 * s * s + 0.5 * (b2 - b1) * past * past);
+  };
+  std::vector<Vector6d> ref;
+  std::vector<double> s_mm;
+  constexpr int kRest = 10, kMoving = 150;
+  for (int k = 0; k < kRest + kMoving; ++k) {
+    const double s = k < kRest ? 0.0 : v * (k - kRest) * dt;
+    s_mm.push_back(s);
+    ref.push_back(q_of(s));
+  }
+  ServoResponse sv = ServoResponse::of(deflection_profile(abb(), 0.0));
+  sv.tangential_compliance_s2 = Vector6d::Zero();
+  // The deflection at each reference sample the output covers (it starts at its last sample at rest).
+  long offset = 0;
+  auto deflection = [&](const ServoResponse& response) {
+    const std::vector<Vector6d> out = track_reference(ref, s_mm, dt, response, 1e-12, offset);
+    std::vector<Vector6d> d(ref.size(), Vector6d::Zero());
+    for (long k = std::max(0L, -offset); k < static_cast<long>(ref.size()); ++k) d[k] = out[k + offset] - ref[k];
+    return d;
+  };
+  const std::vector<Vector6d> plain = deflection(sv);
+  sv.curvature_smoothing_s = sigma_s;
+  const std::vector<Vector6d> smooth = deflection(sv);
+  // Nothing moves while the reference rests, though the window reaches into the motion: the output
+  // starts at the reference's last sample at rest.
+  EXPECT_EQ(offset, -(kRest - 1));
+  // The curvature part of each moving sample, as the servo sees it (centred differences, q' s'' = 0).
+  std::vector<Vector6d> u(ref.size(), Vector6d::Zero());
+  for (std::size_t k = kRest + 1; k + 1 < ref.size(); ++k) u[k] = (ref[k + 1] - 2.0 * ref[k] + ref[k - 1]) / (dt * dt);
+  const double sig = sigma_s / dt;
+  const int h = static_cast<int>(std::ceil(3.5 * sig));
+  double worst = 0.0, largest = 0.0;
+  for (int k = kRest + 1 + h; k + 1 + h < static_cast<int>(ref.size()); ++k) {
+    Vector6d mean = Vector6d::Zero();
+    double weights = 0.0;
+    for (int m = -h; m <= h; ++m) {
+      const double g = std::exp(-0.5 * m * m / (sig * sig));
+      mean += g * u[k + m];
+      weights += g;
+    }
+    const Vector6d expected = sv.compliance_s2.cwiseProduct(mean / weights);
+    worst = std::max(worst, (smooth[k] - expected).cwiseAbs().maxCoeff());
+    largest = std::max(largest, expected.cwiseAbs().maxCoeff());
+  }
+  EXPECT_GT(largest, 1e-6);
+  EXPECT_LT(worst, 1e-9 * largest);
+  // Plateaus: C b v^2 as without the smoothing; the step's sample sits halfway, and the rise starts a
+  // sigma (3 samples) before it, where the unsmoothed deflection still holds C b1 v^2.
+  const int k_c = kRest + static_cast<int>(std::lround(s_c / (v * dt)));
+  for (const int k : {k_c - 3 * h, k_c + 3 * h})
+    EXPECT_LT((smooth[k] - plain[k]).cwiseAbs().maxCoeff(), 1e-6 * plain[k].cwiseAbs().maxCoeff()) << k;
+  const Vector6d before = sv.compliance_s2.cwiseProduct(b1) * v * v, after = sv.compliance_s2.cwiseProduct(b2) * v * v;
+  EXPECT_LT((smooth[k_c] - 0.5 * (before + after)).cwiseAbs().maxCoeff(), 0.1 * (after - before).cwiseAbs().maxCoeff());
+  EXPECT_GT((smooth[k_c - 3] - before).cwiseAbs().maxCoeff(), 0.05 * (after - before).cwiseAbs().maxCoeff());
+  EXPECT_LT((plain[k_c - 3] - before).cwiseAbs().maxCoeff(), 1e-6 * before.cwiseAbs().maxCoeff());
+  EXPECT_EQ(smooth[kRest - 1].cwiseAbs().maxCoeff(), 0.0);
+  // Needs the arc lengths and the split (the profile check names the missing tangential compliance);
+  // bad values are named.
+  ServoResponse alone = ServoResponse::of(deflection_profile(abb(), 0.0));
+  alone.tangential_compliance_s2 = Vector6d::Zero();
+  alone.curvature_smoothing_s = sigma_s;
+  EXPECT_THROW(track_reference(std::vector<Vector6d>(5, home()), {}, dt, alone, 1e-6, offset), InvalidInputError);
+  expect_check_names(deflection_profile(abb(), 0.0), &ControllerProfile::servo_curvature_smoothing_s,
+                     {-0.001, 0.2, std::numeric_limits<double>::quiet_NaN()}, "servo.curvature_smoothing_s");
+  ControllerProfile unsplit = deflection_profile(abb(), 0.0);
+  unsplit.servo_curvature_smoothing_s = sigma_s;
+  try {
+    unsplit.check();
+    ADD_FAILURE() << "a curvature smoothing without a tangential compliance passed the check";
+  } catch (const InvalidInputError& err) {
+    EXPECT_NE(std::string(err.what()).find("needs servo.tangential_compliance_s2"), std::string::npos) << err.what();
+  }
+}
+
 namespace {
 // One MoveC (radius 150 mm) between two MoveL at `speed`, run with `base` and `with`: the shift of the
 // TCP toward the centre mid-arc and the speed there, and the largest shift on the lines.
 struct ArcShift {
-  double mid_shift = 0.0, mid_speed = 0.0, line_shift = 0.0;
+  double mid_shift = 0.0, mid_out_of_plane = 0.0, mid_speed = 0.0, line_shift = 0.0;
   bool same_timing = false;
 };
 ArcShift arc_shift(const RobotModel& r, const ControllerProfile& base, const ControllerProfile& with, const char* speed) {
@@ -1248,6 +1336,8 @@ ArcShift arc_shift(const RobotModel& r, const ControllerProfile& base, const Con
     const double along_y = p0.y() - a.translation().y();
     if (r0.primitive[k] == 1 && std::abs(along_y - 150.0) < 5.0) {
       out.mid_shift = (p1 - p0).dot((centre - p0).normalized());
+      // The arc runs from a over the top to b in the y-z plane: n x t = (0, 0, -1) x (0, 1, 0) = +x.
+      out.mid_out_of_plane = p1.x() - p0.x();
       out.mid_speed = r0.tcp_speed_mm_s[k];
     }
     if ((r0.primitive[k] == 0 && along_y < -30.0) || (r0.primitive[k] == 2 && along_y > 330.0))
@@ -1278,6 +1368,30 @@ TEST(Controller, ArcComplianceBowsCircleInteriorsTowardTheCentreOnly) {
   bad.servo_arc_compliance_s2 = -1e-4;
   const std::string msg = curvetrack::testing::message_of<InvalidInputError>([&] { bad.check(); });
   EXPECT_CONTAINS(msg, "servo.arc_compliance_s2");
+}
+
+TEST(Controller, ArcBinormalComplianceShiftsCircleInteriorsOutOfTheirPlane) {
+  // At v1000: mid-arc the TCP moves along n x t (n toward the centre, t the direction of motion) by
+  // K_b v^2 / R, the other way with a negative K_b; it does not move toward the centre, the lines do not
+  // move, and the timing is the reference's.
+  const RobotModel r = abb();
+  ControllerProfile base = ControllerProfile::for_robot(r);
+  base.servo_arc_compliance_s2 = 0.0;
+  base.servo_arc_binormal_compliance_s2 = 0.0;
+  const double K = 1e-4;
+  for (const double sign : {1.0, -1.0}) {
+    ControllerProfile with = base;
+    with.servo_arc_binormal_compliance_s2 = sign * K;
+    const ArcShift a = arc_shift(r, base, with, "v1000");
+    ASSERT_TRUE(a.same_timing);
+    const double expected = K * a.mid_speed * a.mid_speed / 150.0;
+    ASSERT_GT(expected, 0.3);  // about 0.65 mm
+    EXPECT_NEAR(a.mid_out_of_plane, sign * expected, 0.1 * expected) << sign;
+    EXPECT_LT(std::abs(a.mid_shift), 0.05 * expected) << sign;
+    EXPECT_LT(a.line_shift, 1e-9) << sign;
+  }
+  expect_check_names(base, &ControllerProfile::servo_arc_binormal_compliance_s2,
+                     {0.02, -0.02, std::numeric_limits<double>::quiet_NaN()}, "servo.arc_binormal_compliance_s2");
 }
 
 TEST(Controller, ArcBowGrowsWithTheSpeedToItsExponent) {

@@ -4,8 +4,10 @@ every stage, and bad options raise ValueError naming the field."""
 from __future__ import annotations
 
 import math
+import types
 
 import numpy as np
+
 import pytest
 
 import curvetrack as ct
@@ -155,33 +157,52 @@ def test_ramp_runout_follows_the_profile_and_the_job_retries_its_fastest_form(ab
     assert job.baseline_speed.speed_mm_s == max(first.baseline_speed.speed_mm_s, retry.baseline_speed.speed_mm_s)
 
 
-def test_job_lengthens_the_run_outs_while_the_speed_they_allow_keeps_rising(abb, monkeypatch):
-    # A speed found with given run-outs is capped by them: the job retries with run-outs for the new
-    # speed while that goes faster and the run-outs grow by more than 10 %, at most three times.  5 mm
-    # MoveL: the 10 mm ones slow at their junctions' rotation-rate jumps (orientation turn budget) below
-    # the speed their run-outs allow, so no retry goes faster there.  The placement without the
-    # orientation turn budget: with it, this 3-generation search finds a placement whose first retry
-    # goes no faster, and the retries after a faster one are what is tested here.
+@pytest.mark.parametrize("law, retries_expected", [
+    ("rising", 3),      # every retry faster: stops at the cap of three
+    ("saturating", 2),  # the second retry's speed asks for run-outs less than 10 % longer
+    ("falling", 1),     # the first retry goes slower: the first form stands
+])
+def test_job_lengthens_the_run_outs_while_the_speed_they_allow_keeps_rising(abb, monkeypatch, law, retries_expected):
+    # A speed found with given run-outs is capped by them: the job retries with run-outs for 10 % more
+    # than the speed found while that goes faster and the run-outs grow by more than 10 %, at most three
+    # times.  The rule is tested on its own here, with stand-ins for the ramp law and for the speed search
+    # (a speed that is a law of the program's run-in length); the real search's first retry is tested
+    # above.
     asked = []
 
     def ramp_stand_in(robot, tool, speed_mm_s, margin=1.2):
         asked.append(speed_mm_s)
         return 60.0 * (speed_mm_s / 500.0) ** 2  # grows like a ramp's length, v T(v) / 2
 
+    speed_of = {"rising": lambda run_in: 300.0 + 4.0 * run_in,
+                "saturating": lambda run_in: min(300.0 + 4.0 * run_in, 520.0),
+                "falling": lambda run_in: 500.0 - run_in}[law]
+
+    def search_stand_in(robot, placement, program, tool="paint_gun", **options):
+        return types.SimpleNamespace(found=True, speed_mm_s=speed_of(program.segment_lengths_mm()[1]))
+
     monkeypatch.setattr(pipeline, "ramp_runout_mm", ramp_stand_in)
-    job = pipeline.run_job(abb, ct.builtin_curve("curve1", points=3000), generations=3, primitives="movel",
-                           segment_length_mm=5.0, extension_mm=20.0, tolerance_mm_s=25.0, orientation_turn=False)
+    monkeypatch.setattr(pipeline, "fastest_speed", search_stand_in)
+    job = pipeline.run_job(abb, ct.builtin_curve("curve1", points=3000), generations=1, primitives="movel",
+                           segment_length_mm=5.0, extension_mm=20.0, orientation_turn=False)
     first, retries = job.forms[0], job.forms[1:]
-    assert 2 <= len(retries) <= 3  # here: 40 mm, faster, then 58 mm for that speed
+    assert first.runout_mm is None and len(retries) == retries_expected
+    # Each retry asks for run-outs for 10 % more than the fastest speed so far, the same form.
+    speeds = [f.speed.speed_mm_s for f in job.forms]
+    assert asked[:len(retries)] == pytest.approx([1.1 * max(speeds[:k + 1]) for k in range(len(retries))])
     assert [r.runout_mm for r in retries] == [round(60.0 * (v / 500.0) ** 2) for v in asked[:len(retries)]]
     assert all(r.segment_length_mm == first.segment_length_mm for r in retries)
-    speeds = [f.speed.speed_mm_s for f in job.forms]
     for k in range(1, len(retries)):
         # Retry k + 1 only after retry k went faster than every form before it, with run-outs more than
         # 10 % longer (to the mm they are rounded to).
         assert speeds[k] > max(speeds[:k])
         assert retries[k].runout_mm > 1.1 * retries[k - 1].runout_mm - 1
+    if len(retries) < 3:
+        # It stopped for a reason: the last retry went no faster, or the next run-outs grow too little.
+        last = retries[-1]
+        assert speeds[-1] <= max(speeds[:-1]) or 60.0 * (1.1 * max(speeds) / 500.0) ** 2 <= 1.1 * last.runout_mm + 1
     assert job.speed.speed_mm_s == max(speeds)
+    assert job.form is max(job.forms, key=lambda f: f.speed.speed_mm_s)
 
 
 def test_speed_search_meets_the_spec_it_is_given(abb, curve1_baseline):

@@ -177,11 +177,16 @@ def test_tangential_compliance_and_corner_time_are_profile_parameters(abb):
     # Unset, one compliance takes the whole acceleration; equal to it (and not softened), nothing changes.
     prog, _ = line_program(abb, Q0, [(0, 300, 0), (0, 200, -100)], core.abb_speed("v1000"), core.abb_zone("z10"))
     tool = core.program_tool(abb, prog)
+    # The curvature smoothing acts on the curvature part only (it needs the split): off in both.
     one = core.ControllerProfile.for_robot(abb)
     one.servo_tangential_compliance_s2 = None
+    with pytest.raises(ValueError, match="curvature_smoothing_s needs servo.tangential_compliance_s2"):
+        one.check()
+    one.servo_curvature_smoothing_s = 0.0
     same = core.ControllerProfile.for_robot(abb)
     same.servo_tangential_compliance_s2 = np.asarray(same.servo_compliance_s2)
     same.servo_tangential_speed_softening = 0.0
+    same.servo_curvature_smoothing_s = 0.0
     qa = np.asarray(core.Controller(abb, tool, one).run(prog).q)
     qb = np.asarray(core.Controller(abb, tool, same).run(prog).q)
     assert qa.shape == qb.shape and np.abs(qa - qb).max() < 1e-12
@@ -276,6 +281,19 @@ def test_arc_compliance_is_a_profile_parameter_that_moves_only_circles(abb, tmp_
     bad.write_text(text.replace("arc_speed_exponent: 1.25", "arc_speed_exponent: 7"))
     with pytest.raises(ValueError, match="arc_speed_exponent"):
         core.ControllerProfile.load(str(bad))
+    # The out-of-plane term and the curvature smoothing (step 17): shipped on, out-of-range values named.
+    assert shipped.servo_arc_binormal_compliance_s2 > 0 and shipped.servo_curvature_smoothing_s > 0
+    bad.write_text(text.replace("arc_binormal_compliance_s2: 3.0e-5", "arc_binormal_compliance_s2: 0.5"))
+    with pytest.raises(ValueError, match="arc_binormal_compliance_s2"):
+        core.ControllerProfile.load(str(bad))
+    bad.write_text(text.replace("curvature_smoothing_s: 0.008", "curvature_smoothing_s: -0.01"))
+    with pytest.raises(ValueError, match="curvature_smoothing_s"):
+        core.ControllerProfile.load(str(bad))
+    # Out of the plane: without the binormal term the arc's points move, its lines' do not.
+    flat = core.ControllerProfile.for_robot(abb)
+    flat.servo_arc_binormal_compliance_s2 = 0.0
+    qe = np.asarray(core.Controller(abb, tool, flat).run(arc).q)
+    assert qe.shape == qc.shape and np.abs(qe - qc).max() > 1e-6
 
 
 def _fidelity_module():

@@ -178,7 +178,8 @@ EmulationResult Controller::run(const Program& program, const EmulationOptions& 
   // The arc term of the servo model: the TCP deflection toward the centre on circle interiors (mm) per
   // reference sample, kept sparse (most programs have no circles).  It is here, not in servo.cpp,
   // because it needs the path's circles and the kinematics.
-  const bool arc_term = opt.dynamics && profile_.servo_model == ServoModel::Deflection && profile_.servo_arc_compliance_s2 > 0;
+  const bool arc_term = opt.dynamics && profile_.servo_model == ServoModel::Deflection &&
+                        (profile_.servo_arc_compliance_s2 > 0 || profile_.servo_arc_binormal_compliance_s2 != 0);
   std::vector<std::pair<long, Eigen::Vector3d>> arc_shift;
   for (long k = 0; k <= n_ref; ++k) {
     double s, v;
@@ -194,8 +195,15 @@ EmulationResult Controller::run(const Program& program, const EmulationOptions& 
         // K v^2 / R, or with another exponent the same at 1000 mm/s: K (1000 mm/s)^2 (v / 1000 mm/s)^g / R.
         const double g = profile_.servo_arc_speed_exponent;
         const double v_pow = g == 2.0 ? v_log * v_log : 1e6 * std::pow(v_log / 1000.0, g);
-        const double mag = profile_.servo_arc_compliance_s2 * v_pow / pc.radius * f * f * (3.0 - 2.0 * f);
-        if (mag > 0) arc_shift.push_back({k, (pc.center - p) * (mag / pc.radius)});
+        const double fade = f * f * (3.0 - 2.0 * f);
+        const double mag = profile_.servo_arc_compliance_s2 * v_pow / pc.radius * fade;
+        const Eigen::Vector3d inward = (pc.center - p) / pc.radius;
+        Eigen::Vector3d shift = inward * mag;
+        // Out of the plane: K_b v^2 / R along n x t (a v^2 law, measured from v300 to v1500).
+        if (profile_.servo_arc_binormal_compliance_s2 != 0)
+          shift += inward.cross(pc.tangent(sp.sigma0 + (s - sp.s0) - pc.sigma0).normalized()) *
+                   (profile_.servo_arc_binormal_compliance_s2 * v_log * v_log / pc.radius * fade);
+        if (fade > 0) arc_shift.push_back({k, shift});
       }
     }
     int prm = 0;

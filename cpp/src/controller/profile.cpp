@@ -105,6 +105,14 @@ void ControllerProfile::check() const {
     throw InvalidInputError("controller profile: servo.along_path_lead_share must be in [0, 1]");
   if (!(servo_arc_speed_exponent >= 0 && servo_arc_speed_exponent <= 4))
     throw InvalidInputError("controller profile: servo.arc_speed_exponent must be in [0, 4]");
+  if (!(servo_arc_binormal_compliance_s2 >= -0.01 && servo_arc_binormal_compliance_s2 <= 0.01))
+    throw InvalidInputError("controller profile: servo.arc_binormal_compliance_s2 must be in [-0.01, 0.01] s^2");
+  if (!(servo_curvature_smoothing_s >= 0 && servo_curvature_smoothing_s <= 0.1))
+    throw InvalidInputError("controller profile: servo.curvature_smoothing_s must be in [0, 0.1] s");
+  if (servo_curvature_smoothing_s > 0 && !servo_tangential_compliance_s2)
+    throw InvalidInputError(
+        "controller profile: servo.curvature_smoothing_s needs servo.tangential_compliance_s2 (it smooths the "
+        "curvature part, which exists only where the acceleration is split)");
   for (int j = 0; j < 6; ++j) {
     if (!(servo_compliance_s2[j] >= 0 && servo_compliance_s2[j] <= 0.1))
       throw InvalidInputError("controller profile: servo.compliance_s2 must be in [0, 0.1] s^2");
@@ -252,6 +260,9 @@ ControllerProfile ControllerProfile::load(const std::string& file) {
   p.servo_coupling_window_s = number(sv, "coupling_window_s", p.servo_coupling_window_s, file, "servo");
   p.servo_arc_compliance_s2 = number(sv, "arc_compliance_s2", p.servo_arc_compliance_s2, file, "servo");
   p.servo_arc_speed_exponent = number(sv, "arc_speed_exponent", p.servo_arc_speed_exponent, file, "servo");
+  p.servo_arc_binormal_compliance_s2 =
+      number(sv, "arc_binormal_compliance_s2", p.servo_arc_binormal_compliance_s2, file, "servo");
+  p.servo_curvature_smoothing_s = number(sv, "curvature_smoothing_s", p.servo_curvature_smoothing_s, file, "servo");
   p.servo_swing_inertia_radius_mm = number(sv, "swing_inertia_radius_mm", p.servo_swing_inertia_radius_mm, file, "servo");
   p.servo_along_path_lead_share =
       number(sv, "along_path_lead_share", p.servo_along_path_lead_share, file, "servo");

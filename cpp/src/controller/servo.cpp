@@ -17,6 +17,7 @@ ServoResponse ServoResponse::of(const ControllerProfile& p) {
   s.tangential_softening_window_s = p.servo_tangential_softening_window_s;
   s.compliance_matrix_s2 = p.servo_compliance_matrix_s2;
   s.coupling_window_s = p.servo_coupling_window_s;
+  s.curvature_smoothing_s = p.servo_curvature_smoothing_s;
   s.swing_inertia_radius_mm = p.servo_swing_inertia_radius_mm;
   s.arm_compliance = p.servo_arm_compliance;
   s.natural_frequency_rad_s = p.servo_natural_frequency_rad_s;
@@ -84,6 +85,29 @@ struct SecondOrderStep {
   }
 };
 
+// The curvature part u_k = q''(s_k) v_k^2 with q''(s) averaged over a Gaussian window of sigma samples,
+// weighted by v^2: v_k^2 sum_m g_m u_{k+m} / sum_m g_m v_{k+m}^2 (window cut at 3.5 sigma and at the
+// ends).  Zero where the reference rests: nothing deflects before the motion starts.
+void smooth_curvature_part(std::vector<Vector6d>& u, const std::vector<double>& v2, double sigma) {
+  const long n = static_cast<long>(u.size());
+  const long h = static_cast<long>(std::ceil(3.5 * sigma));
+  if (h < 1 || n == 0) return;
+  std::vector<double> g(2 * h + 1);
+  for (long m = -h; m <= h; ++m) g[m + h] = std::exp(-0.5 * static_cast<double>(m * m) / (sigma * sigma));
+  std::vector<Vector6d> out(n, Vector6d::Zero());
+  for (long k = 0; k < n; ++k) {
+    if (!(v2[k] > 0)) continue;
+    Vector6d num = Vector6d::Zero();
+    double den = 0.0;
+    for (long m = std::max(-h, -k); m <= std::min(h, n - 1 - k); ++m) {
+      num += g[m + h] * u[k + m];
+      den += g[m + h] * v2[k + m];
+    }
+    if (den > 0) out[k] = num * (v2[k] / den);
+  }
+  u.swap(out);
+}
+
 }  // namespace
 
 std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const std::vector<double>& s_in, double dt,
@@ -122,8 +146,9 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
   const bool split = deflection && sv.tangential_compliance_s2.has_value();
   const bool coupled = deflection && sv.compliance_matrix_s2.has_value();
   const long half_window = coupled ? std::lround(sv.coupling_window_s / dt) : 0;
-  if ((split || half_window > 0) && s_in.size() != r_in.size())
-    throw InvalidInputError("servo: a tangential compliance or a coupling window needs one arc length sample per reference sample");
+  const bool smoothed = split && sv.curvature_smoothing_s > 0;  // the profile check asks for the split
+  if ((split || half_window > 0 || smoothed) && s_in.size() != r_in.size())
+    throw InvalidInputError("servo: a tangential compliance, a coupling window or a curvature smoothing needs one arc length sample per reference sample");
   const bool swing = deflection && sv.swing_inertia_radius_mm > 0;
   if (swing && swing_r2.size() != r_in.size())
     throw InvalidInputError("servo: the inertia-rate term needs one wrist-centre distance per reference sample");
@@ -182,6 +207,11 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
         const double q1_dot = (r[k + 1][0] - r[k - 1][0]) / (2.0 * dt);
         curv[k][0] += r2_dot * q1_dot * inv_R2;
       }
+    }
+    if (smoothed) {
+      std::vector<double> v2(n, 0.0);
+      for (long k = 1; k + 1 < n; ++k) v2[k] = std::pow((s_at(k + 1) - s_at(k - 1)) / (2.0 * dt), 2);
+      smooth_curvature_part(curv, v2, sv.curvature_smoothing_s / dt);
     }
     if (coupled && half_window == 0) {
       slow.swap(curv);

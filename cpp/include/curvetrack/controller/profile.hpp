@@ -214,6 +214,13 @@ struct ControllerProfile {
   /// s'^2-weighted moving average of q''(s) over +- this, s), servo_compliance_s2 with the rest (corner
   /// pulses); 0 = the matrix takes all of it.
   double servo_coupling_window_s = 0.0;
+  /// Deflection model: the curvature part q''(s) s'^2 takes q''(s) averaged over a Gaussian window in
+  /// time of this standard deviation (s), weighted by s'^2 (0 = off; zero at rest like the part itself;
+  /// needs servo_tangential_compliance_s2 and the reference's arc length samples).  Plateaus and arcs keep their load; a corner's pulse
+  /// spreads over both sides of the corner.  ABB logs: at 30-degree corners the recorded path leaves the
+  /// line 10-15 mm before the corner path starts and rejoins the next one later than a causal filter
+  /// of the acceleration gives (a wider, more symmetric response), and fast corners bow less.
+  double servo_curvature_smoothing_s = 0.0;
   /// Deflection model: circle interiors (MoveC) additionally bow toward the centre by this times
   /// v^2 / R (mm; v the reference TCP speed, R the radius), faded in and out over the first and last
   /// 10 mm of the interior.  ABB logs: the arcs bow more than the joint-space model predicts, and
@@ -225,6 +232,13 @@ struct ControllerProfile {
   /// 0.044 / 0.098 / 0.196 / 0.288 mm at v300 / v500 / v1000 / v1500, movec_smooth 0.030 / 0.066 / 0.150
   /// / 0.247 mm), where the lines' plateaus keep to v^2.
   double servo_arc_speed_exponent = 2.0;
+  /// Deflection model: circle interiors (MoveC) also leave their plane, along n x t (n the unit vector
+  /// toward the centre, t the direction of motion), by this times v^2 / R (mm; v the reference TCP
+  /// speed, R the radius; negative: the other side), faded in and out with the arc term.  ABB logs: on
+  /// the horizontal arcs of movec_30_car and movec_smooth the recorded path sits 1.4-1.6x further out of
+  /// the plane than the joint-space model gives, from v300 to v1500 alike (a v^2 law), while the in-plane
+  /// bow matches; the tilted arcs of the blade gain from this direction, not from the world vertical.
+  double servo_arc_binormal_compliance_s2 = 0.0;
   /// Deflection model: J1's inertia rate (mm; 0 = off).  J1's inertia grows with the square of the
   /// wrist centre's distance r from its axis, so its torque d/dt(I1 q1') has the part I1' q1' besides
   /// I1 q1'': J1's curvature-part acceleration gets 2 r r' q1' / R^2, R = this radius of gyration.  ABB
