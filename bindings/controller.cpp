@@ -45,6 +45,7 @@ void init_controller(py::module_& m) {
       .def_readwrite("ramp_truncation", &ControllerProfile::ramp_truncation)
       .def_readwrite("rest_ramp_extra_s", &ControllerProfile::rest_ramp_extra_s)
       .def_readwrite("dip_ramp_time_per_speed_s", &ControllerProfile::dip_ramp_time_per_speed_s)
+      .def_readwrite("dip_ramp_speed_cap_mm_s", &ControllerProfile::dip_ramp_speed_cap_mm_s)
       .def_readwrite("ramp_joint_acceleration_scale", &ControllerProfile::ramp_joint_acceleration_scale)
       .def_readwrite("max_mean_acceleration_mm_s2", &ControllerProfile::max_mean_acceleration_mm_s2)
       .def_readwrite("max_normal_acceleration_mm_s2", &ControllerProfile::max_normal_acceleration_mm_s2)

@@ -14,6 +14,8 @@
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --tangential-softening-only [--softening-grid 0,0.05,0.1,0.15,0.2] [--softening-exponents 2,3] [--softening-windows 0,0.05] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --arm-compliance-only [--arm-iterations 3] [--arm-max-weight 3] [--arm-ridge 0.01] [--write]
     python tools/calibrate_abb_profile.py --data ../shared/rsdata --lead-share-only [--share-grid 0.4,0.5,0.6,0.7,0.8,1] [--write]
+    python tools/calibrate_abb_profile.py --data ../shared/rsdata --curvature-arc-only [--smoothing-grid 0,0.004,...] [--binormal-grid 0,2e-5,...] [--write]
+    python tools/calibrate_abb_profile.py --data ../shared/rsdata --dip-cap-only [--cap-grid 0,1400,1500,1600,1800] [--write]
 
 Every step takes --jobs N: worker processes that emulate the runs of each evaluation.
 Only the recordings in --data are used (the shared RobotStudio logs, ../shared/rsdata).  Steps:
@@ -98,6 +100,10 @@ Only the recordings in --data are used (the shared RobotStudio logs, ../shared/r
     (circle interiors leave their plane along n x t by K_b v^2 / R): a grid of --smoothing-grid x
     --binormal-grid on the whole objective with the max-error term as in step 12 (neither moves the
     cycle times), all runs at v300..vmax.
+18. (--dip-cap-only, on the profile as it is) time_law.dip_ramp_speed_cap_mm_s (the top speed the dip
+    floor counts, capped; 0 = no cap): a scan of --cap-grid on the whole objective with the max-error
+    term as in step 12 (it moves the cycle times of the runs faster than the cap), all runs at
+    v300..vmax.
 The net delay (0.022 s) does not change any metric measured from the motion start and is not fitted.
 Prints the fitted values (and with --write updates the yaml in place).  Needs the staged curvetrack
 package on PYTHONPATH and bench/fidelity.py (imported from the repository).
@@ -450,6 +456,12 @@ def curvature_arc_scan(ctxs, smoothings, binormals) -> dict:
                 arc_binormal_compliance_s2=float(best["servo_arc_binormal_compliance_s2"]))
 
 
+def dip_cap_scan(ctxs, caps) -> dict:
+    """Step 18: the dip floor's speed cap (only ramps whose top speed is above the cap change)."""
+    best = profile_scan(ctxs, [{"dip_ramp_speed_cap_mm_s": c} for c in caps], cycle_time=True, max_error_to_target=True)
+    return dict(dip_ramp_speed_cap_mm_s=float(best["dip_ramp_speed_cap_mm_s"]))
+
+
 def lead_share_scan(ctxs, shares) -> dict:
     """Step 16: the along-path lead share by the speed profile (the path's shape does not change; the
     whole objective is printed too, to see the cycle times stay)."""
@@ -671,6 +683,8 @@ def main() -> int:
     ap.add_argument("--curvature-arc-only", action="store_true", help="only step 17, on the profile as it is")
     ap.add_argument("--smoothing-grid", default="0,0.004,0.006,0.008,0.01,0.012", help="step 17: curvature smoothing sigmas (s; 0 = off)")
     ap.add_argument("--binormal-grid", default="0,2e-5,3e-5,4e-5", help="step 17: arc out-of-plane compliances (s^2)")
+    ap.add_argument("--dip-cap-only", action="store_true", help="only step 18, on the profile as it is")
+    ap.add_argument("--cap-grid", default="0,1400,1500,1600,1800", help="step 18: dip floor speed caps to scan (mm/s; 0 = no cap)")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes emulating the runs of each evaluation")
     ap.add_argument("--exclude", default="", help="comma-separated case names left out of the fit (to check it on them)")
     args = ap.parse_args()
@@ -687,6 +701,8 @@ def main() -> int:
         values = arm_compliance_fit(ctxs, args.arm_iterations, args.arm_max_weight, args.arm_ridge, held)
     elif args.curvature_arc_only:
         values = curvature_arc_scan(ctxs, grid(args.smoothing_grid), grid(args.binormal_grid))
+    elif args.dip_cap_only:
+        values = dip_cap_scan(ctxs, grid(args.cap_grid))
     elif args.lead_share_only:
         values = lead_share_scan(ctxs, grid(args.share_grid))
     elif args.arc_only:

@@ -27,6 +27,13 @@ time_law:
   # at v1500 ~0.14 s, at vmax ~0.15 s; scanned on the whole objective (step 10: 0 / 0.07 / 0.08 / 0.09
   # give 16.43 / 15.38 / 15.38 / 16.16).
   dip_ramp_time_per_speed_s: 0.08
+  # The top speed the floor counts, capped (mm/s): the floor was measured on dips up to v1500, and at
+  # vmax the ramps between moving speeds are mostly ripples along the joint velocity limits, which the
+  # logs follow closely (movel_30_car vmax z10: 1860 mm/s recorded on the fast stretches, 1781 with the
+  # floor uncapped, 1803 capped).  Scanned on the whole objective (step 18: 0 / 1400 / 1500 / 1600 /
+  # 1800 give 10.676 / 10.461 / 10.469 / 10.469 / 10.471); 1500, not 1400: the v1500 runs, on which
+  # the floor was measured, keep it whole.
+  dip_ramp_speed_cap_mm_s: 1500
   # Ramps keep every joint's path-acceleration part within this x the acceleration limits (the (q2, q3)
   # table, without joint_acceleration_scale; sin^2 peak = pi/2 x the mean).  Measured, final stop 95 ->
   # 5 % of the TCP speed, v500 / v1000 / v1500 / vmax: the 30 deg cases' (J2 loaded beyond its table

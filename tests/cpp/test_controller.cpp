@@ -804,6 +804,21 @@ TEST(Controller, ShallowCornerDipsRampOverTheDipFloorOfTheirTopSpeed) {
   const EmulationResult rb = Controller(r, r.tool("paint_gun").flange_T_tcp, prof).run(p, kinematic());
   EXPECT_NEAR(crossing_time(ra, 900.0), crossing_time(rb, 900.0), 1e-9);
   expect_check_names(prof, &ControllerProfile::dip_ramp_time_per_speed_s, {-0.1, std::numeric_limits<double>::quiet_NaN()}, "dip_ramp_time_per_speed_s");
+  // The top speed the floor counts is capped: at 500 mm/s the ramps take 0.1 s/(m/s) x 0.5 m/s (still
+  // longer than the ramp law's own), at or above the top speed nothing changes.
+  ControllerProfile capped = prof;
+  capped.dip_ramp_speed_cap_mm_s = 500.0;
+  const Dip c = dip(capped);
+  EXPECT_NEAR(c.v_min, a.v_min, 0.005 * a.v_min);
+  EXPECT_NEAR(c.down_s, 0.05, 0.004);
+  EXPECT_NEAR(c.up_s, 0.05, 0.004);
+  for (const double cap : {1000.0, 2000.0}) {
+    capped.dip_ramp_speed_cap_mm_s = cap;
+    const Dip d = dip(capped);
+    EXPECT_EQ(d.down_s, b.down_s) << cap;
+    EXPECT_EQ(d.up_s, b.up_s) << cap;
+  }
+  expect_check_names(prof, &ControllerProfile::dip_ramp_speed_cap_mm_s, {-1.0, std::numeric_limits<double>::quiet_NaN()}, "dip_ramp_speed_cap_mm_s");
 }
 
 TEST(Controller, RampJointLimitLengthensRampsThatLoadAJointBeyondIt) {

@@ -72,6 +72,7 @@ void ControllerProfile::check() const {
   positive(brake_time_factor, "brake_time_factor");
   nonneg(rest_ramp_extra_s, "rest_ramp_extra_s");
   nonneg(dip_ramp_time_per_speed_s, "dip_ramp_time_per_speed_s");
+  nonneg(dip_ramp_speed_cap_mm_s, "dip_ramp_speed_cap_mm_s");
   nonneg(ramp_joint_acceleration_scale, "ramp_joint_acceleration_scale");
   positive(max_mean_acceleration_mm_s2, "max_mean_acceleration_mm_s2");
   positive(max_normal_acceleration_mm_s2, "max_normal_acceleration_mm_s2");
@@ -199,6 +200,7 @@ ControllerProfile ControllerProfile::load(const std::string& file) {
   p.ramp_truncation = flag(tl, "ramp_truncation", p.ramp_truncation, "time_law");
   p.rest_ramp_extra_s = number(tl, "rest_ramp_extra_s", p.rest_ramp_extra_s, file, "time_law");
   p.dip_ramp_time_per_speed_s = number(tl, "dip_ramp_time_per_speed_s", p.dip_ramp_time_per_speed_s, file, "time_law");
+  p.dip_ramp_speed_cap_mm_s = number(tl, "dip_ramp_speed_cap_mm_s", p.dip_ramp_speed_cap_mm_s, file, "time_law");
   p.ramp_joint_acceleration_scale =
       number(tl, "ramp_joint_acceleration_scale", p.ramp_joint_acceleration_scale, file, "time_law");
   p.max_mean_acceleration_mm_s2 = number(tl, "max_mean_acceleration_mm_s2", p.max_mean_acceleration_mm_s2, file, "time_law");

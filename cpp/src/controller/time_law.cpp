@@ -390,9 +390,11 @@ TimeLaw::TimeLaw(const Path& path, const RobotModel& robot, const ControllerProf
         double a_new = std::min(plan_dv / (T_plan * f), profile.max_mean_acceleration_mm_s2 / f);
         if (profile.ramp_by_speed_change && profile.dip_ramp_time_per_speed_s > 0 && !from_rest && !to_stop) {
           // A ramp between moving speeds (a corner dip) lasts at least dip_ramp_time_per_speed_s x its
-          // top speed, however shallow it is.
+          // top speed (up to the cap), however shallow it is.
           const double dv = std::max(r.vt - v_lo, kMinDipChange * v_top);
-          a_new = std::min(a_new, dv / (profile.dip_ramp_time_per_speed_s * (v_top / 1000.0) * f));
+          const double v_floor =
+              profile.dip_ramp_speed_cap_mm_s > 0 ? std::min(v_top, profile.dip_ramp_speed_cap_mm_s) : v_top;
+          a_new = std::min(a_new, dv / (profile.dip_ramp_time_per_speed_s * (v_floor / 1000.0) * f));
         }
         a_new = std::min(a_new, a_joint);
         change = std::max(change, std::abs(dst[i] - a_new) / a_new);

@@ -106,6 +106,13 @@ struct ControllerProfile {
   /// no such floor.  ABB logs: a 30 deg corner dip of 12 % or 27 % at v1000 takes ~0.1 s each way,
   /// as long as one of 50 % at v1500 takes ~0.14 s.
   double dip_ramp_time_per_speed_s = 0.0;
+  /// The top speed that floor counts is capped here (mm/s; 0 = no cap): above it the floor holds at
+  /// dip_ramp_time_per_speed_s x this.  ABB logs: the floor was measured on corner dips up to v1500;
+  /// at vmax the ramps between moving speeds are mostly ripples along the joint velocity limits, which
+  /// the recorded speed follows more closely than a floor growing with the top speed lets it (at
+  /// movel_30_car vmax z10 the fast stretches run at 1860 mm/s recorded, 1781 with the floor uncapped,
+  /// 1803 with it capped at 1500 mm/s).
+  double dip_ramp_speed_cap_mm_s = 0.0;
   /// Joint acceleration capability of a ramp (start, stop, corner dip, fine pass) as a multiple of the
   /// robot's acceleration limits (the (q2, q3) table for J1-J3), without joint_acceleration_scale; 0 =
   /// no such limit.  A ramp's mean path acceleration a is at most 2/pi x min over its nodes and joints
