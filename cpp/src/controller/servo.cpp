@@ -208,11 +208,13 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
         curv[k][0] += r2_dot * q1_dot * inv_R2;
       }
     }
-    if (smoothed) {
-      std::vector<double> v2(n, 0.0);
+    // The reference speed squared per sample, (mm/s)^2, for the s'^2-weighted averages below.
+    std::vector<double> v2;
+    if (smoothed || (coupled && half_window > 0)) {
+      v2.assign(n, 0.0);
       for (long k = 1; k + 1 < n; ++k) v2[k] = std::pow((s_at(k + 1) - s_at(k - 1)) / (2.0 * dt), 2);
-      smooth_curvature_part(curv, v2, sv.curvature_smoothing_s / dt);
     }
+    if (smoothed) smooth_curvature_part(curv, v2, sv.curvature_smoothing_s / dt);
     if (coupled && half_window == 0) {
       slow.swap(curv);
     } else if (coupled) {
@@ -220,8 +222,6 @@ std::vector<Vector6d> track_reference(const std::vector<Vector6d>& r_in, const s
       // and arcs the moving average of the curvature part, zero at rest (no deflection before the
       // motion starts or after it stops).  Running sums, zeros beyond the ends.
       slow.assign(n, Vector6d::Zero());
-      std::vector<double> v2(n, 0.0);
-      for (long k = 1; k + 1 < n; ++k) v2[k] = std::pow((s_at(k + 1) - s_at(k - 1)) / (2.0 * dt), 2);
       Vector6d sum = Vector6d::Zero();
       double sum_v2 = 0.0;
       for (long k = -half_window; k < n; ++k) {

@@ -223,8 +223,8 @@ struct ControllerProfile {
   double servo_coupling_window_s = 0.0;
   /// Deflection model: the curvature part q''(s) s'^2 takes q''(s) averaged over a Gaussian window in
   /// time of this standard deviation (s), weighted by s'^2 (0 = off; zero at rest like the part itself;
-  /// needs servo_tangential_compliance_s2 and the reference's arc length samples).  Plateaus and arcs keep their load; a corner's pulse
-  /// spreads over both sides of the corner.  ABB logs: at 30-degree corners the recorded path leaves the
+  /// needs servo_tangential_compliance_s2 and the reference's arc length samples).  Plateaus and arcs
+  /// keep their load; a corner's pulse spreads over both sides of the corner.  ABB logs: at 30-degree corners the recorded path leaves the
   /// line 10-15 mm before the corner path starts and rejoins the next one later than a causal filter
   /// of the acceleration gives (a wider, more symmetric response), and fast corners bow less.
   double servo_curvature_smoothing_s = 0.0;

@@ -53,7 +53,8 @@ struct ServoResponse {
   /// matrix takes all of the curvature part.
   double coupling_window_s = 0.0;
   /// Deflection: the curvature part's q''(s) averaged over a Gaussian of this standard deviation (s) in
-  /// time, weighted by s'^2 (0 = off; needs the reference's arc length samples).
+  /// time, weighted by s'^2 (0 = off; needs tangential_compliance_s2, without which it is ignored, and
+  /// the reference's arc length samples).
   double curvature_smoothing_s = 0.0;
   /// Deflection: J1's radius of gyration (mm) for its inertia-rate term 2 r r' q1' / R^2 (0 = off; needs
   /// the wrist centre's squared distance r^2 from J1's axis per reference sample).
