@@ -7,7 +7,6 @@ import math
 import types
 
 import numpy as np
-
 import pytest
 
 import curvetrack as ct

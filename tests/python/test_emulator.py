@@ -289,7 +289,7 @@ def test_arc_compliance_is_a_profile_parameter_that_moves_only_circles(abb, tmp_
     bad.write_text(text.replace("curvature_smoothing_s: 0.008", "curvature_smoothing_s: -0.01"))
     with pytest.raises(ValueError, match="curvature_smoothing_s"):
         core.ControllerProfile.load(str(bad))
-    # Out of the plane: without the binormal term the arc's points move, its lines' do not.
+    # Out of the plane: without the binormal term the arc's samples move.
     flat = core.ControllerProfile.for_robot(abb)
     flat.servo_arc_binormal_compliance_s2 = 0.0
     qe = np.asarray(core.Controller(abb, tool, flat).run(arc).q)
