@@ -2,7 +2,9 @@
 """Waypoint adjustment and the speed search on the controller emulator (servo model on).
 
 1. Program forms at fixed speeds (curve 1, IRB 6640, optimized placement, z10): the greedy MoveL/MoveC
-   fit (0.02 mm), the greedy MoveL-only fit (0.02 mm), 100 and 200 equally spaced MoveL; for each the
+   fit (0.02 mm), the greedy MoveL-only fit (0.02 mm), each also with its slerp rates bounded as
+   pipeline.make_program bounds them (FitThresholds.max_orientation_rate_deviation_rad_mm), 100 and 200
+   equally spaced MoveL; for each the
    executed max / mean position error before and after adjustment, the speed uniformity, whether the
    spec holds (0.5 mm, 3 deg, speed cv 5 %), iterations, emulator runs and wall time.
 2. Low speed (issue 6's check): greedy programs of curve 1 (0.02 / 0.1 mm) at v50 / z1, extended 20 mm,
@@ -31,10 +33,16 @@ def program_forms(robot, generations: int) -> None:
     F = fitting.PathFitter(robot, "paint_gun", placement.positions, placement.normals, placement.joints)
     adj = A.WaypointAdjuster(_core.Controller(robot, "paint_gun"), ct.TrackingEvaluator(placement.positions, placement.normals))
     z10 = ct.abb_zone("z10")
+    # The rate-bounded greedy fits as make_program makes them: slerp rates within half the turn budget's
+    # jump at the placement's speed limit of the path's own rate.
+    rate = fitting.FitThresholds(0.02, math.radians(3.0),
+                                 pipeline.greedy_rate_deviation(robot, "paint_gun", placement.min_speed_limit_mm_s))
     forms = [
         ("greedy MoveL/MoveC 0.02 mm", lambda: fitting.fit_greedy(F, fitting.FitThresholds(0.02), zone=z10, tool_name="paint_gun")),
+        ("  rate-bounded", lambda: fitting.fit_greedy(F, rate, zone=z10, tool_name="paint_gun")),
         ("greedy MoveL 0.02 mm", lambda: fitting.fit_greedy(F, fitting.FitThresholds(0.02), movec=False, movej=False, zone=z10,
                                                           tool_name="paint_gun")),
+        ("  rate-bounded", lambda: fitting.fit_greedy(F, rate, movec=False, movej=False, zone=z10, tool_name="paint_gun")),
         ("100 MoveL", lambda: fitting.fit_equal_spacing(F, 100, zone=z10, tool_name="paint_gun")),
         ("200 MoveL", lambda: fitting.fit_equal_spacing(F, 200, zone=z10, tool_name="paint_gun")),
     ]

@@ -25,13 +25,16 @@ void init_fitting(py::module_& parent) {
       "fitting", "Motion-primitive fitting of a resolved path: greedy MoveL/MoveC/MoveJ, equal-spacing baseline, extensions (mm, rad)");
 
   py::class_<FitThresholds>(m, "FitThresholds", "Fit-error thresholds: position (mm) and normal (rad)")
-      .def(py::init([](double pos, double normal) { return FitThresholds{pos, normal}; }),
-           py::arg("max_position_error_mm") = 0.02, py::arg("max_normal_error_rad") = 3.0 * M_PI / 180.0)
+      .def(py::init([](double pos, double normal, double rate) { return FitThresholds{pos, normal, rate}; }),
+           py::arg("max_position_error_mm") = 0.02, py::arg("max_normal_error_rad") = 3.0 * M_PI / 180.0,
+           py::arg("max_orientation_rate_deviation_rad_mm") = INFINITY)
       .def_readwrite("max_position_error_mm", &FitThresholds::max_position_error_mm)
       .def_readwrite("max_normal_error_rad", &FitThresholds::max_normal_error_rad)
+      .def_readwrite("max_orientation_rate_deviation_rad_mm", &FitThresholds::max_orientation_rate_deviation_rad_mm)
       .def("__repr__", [](const FitThresholds& t) {
         return "FitThresholds(max_position_error_mm=" + std::to_string(t.max_position_error_mm) +
-               ", max_normal_error_rad=" + std::to_string(t.max_normal_error_rad) + ")";
+               ", max_normal_error_rad=" + std::to_string(t.max_normal_error_rad) +
+               ", max_orientation_rate_deviation_rad_mm=" + std::to_string(t.max_orientation_rate_deviation_rad_mm) + ")";
       });
 
   py::class_<PathState>(m, "PathState", "TCP position (mm), rotation and joints (rad) on the path")
@@ -57,6 +60,7 @@ void init_fitting(py::module_& parent) {
       .def_readonly("max_normal_error_rad", &PrimitiveFit::max_normal_error_rad)
       .def_readonly("mean_position_error_mm", &PrimitiveFit::mean_position_error_mm)
       .def_readonly("mean_normal_error_rad", &PrimitiveFit::mean_normal_error_rad)
+      .def_readonly("orientation_rate_deviation_rad_mm", &PrimitiveFit::orientation_rate_deviation_rad_mm)
       .def_readonly("measured", &PrimitiveFit::measured);
 
   m.def("read_resolved_path", [](const std::string& folder) {

@@ -11,9 +11,10 @@ Each stage is one call of the C++ core; this module only chains them and keeps t
 
 Program form.  Equally spaced MoveL (``primitives="movel"``) is the default because waypoint adjustment
 needs waypoints close enough to shape the servo's deflection between them: on curve 1 (IRB 6640,
-optimized placement, z10) 200 MoveL reach 481 mm/s within the spec after adjustment, while the greedy
-MoveL/MoveC fit (30 arcs, ``primitives="greedy"``) stays above 1 mm of error at 300 mm/s
-(bench/adjustment.py prints both).  How dense depends on the curve and the speed, so :func:`run_job`
+optimized placement, z10) 200 MoveL meet the spec at 500 mm/s after adjustment, the greedy MoveL/MoveC
+fit within 0.02 mm (``primitives="greedy"``, 86 moves with its orientation rates bounded, see
+:func:`make_program`) at 400 but not 500, and the same fit unbounded (30 arcs) stays above 2 mm of
+error from 300 mm/s, slowed at its waypoints (bench/adjustment.py prints them all).  How dense depends on the curve and the speed, so :func:`run_job`
 tries several segment lengths (:data:`JOB_SEGMENT_LENGTHS_MM`) and the greedy MoveL-only fit on both
 sides and keeps each side's fastest.
 """
@@ -73,13 +74,32 @@ def orientation_turn_budget(robot, tool: str, segment_length_mm: float) -> Orien
     return OrientationTurnBudget(p.orientation_turn_rate_deg_s, p.orientation_turn_rate_per_mm_deg_s, L, w)
 
 
+def greedy_rate_deviation(robot, tool: str, speed_mm_s: float) -> float:
+    """FitThresholds.max_orientation_rate_deviation_rad_mm for greedy programs meant to run at
+    `speed_mm_s`: half the rotation-rate jump the controller's orientation turn budget passes at that
+    speed without its window term, (orientation_turn_rate_deg_s / speed) / 2, so that consecutive
+    primitives' slerp rates, each within it of the path's own rate, jump by no more than the junction
+    absorbs at speed.  Infinite (no limit) for a profile without the budget (the FANUC one)."""
+    if not (speed_mm_s > 0 and math.isfinite(speed_mm_s)):
+        raise ValueError(f"speed_mm_s must be a positive number, not {speed_mm_s}")
+    rate = Controller(robot, tool).profile.orientation_turn_rate_deg_s
+    return math.radians(rate / speed_mm_s) / 2 if rate > 0 else math.inf
+
+
 def make_program(robot, placement: PlacementResult, tool: str = "paint_gun", *, primitives: str = "movel",
                  segment_length_mm: float = 5.0, fit_tolerance_mm: float = 0.02, fit_normal_tolerance_deg: float = 3.0,
-                 zone: Optional[str] = None, extension_mm: float = 100.0) -> tuple[fitting.FitResult, Program]:
+                 fit_rate_speed_mm_s: Optional[float] = None, zone: Optional[str] = None,
+                 extension_mm: float = 100.0) -> tuple[fitting.FitResult, Program]:
     """Motion program of a resolved placement: ``primitives="movel"`` (equally spaced MoveL of about
     `segment_length_mm`), ``"greedy"`` (greedy MoveL/MoveC/MoveJ fit within the tolerances, mm / deg) or
     ``"greedy_movel"`` (the greedy fit with MoveL only); zone: the vendor's zone name (default z10 /
-    CNT50); extended by `extension_mm` at both ends."""
+    CNT50); extended by `extension_mm` at both ends.
+
+    The greedy fits also keep each primitive's orientation rate near the path's
+    (:func:`greedy_rate_deviation` at `fit_rate_speed_mm_s`, default: the placement's minimum
+    path-speed limit, the fastest the joints allow anyway).  Without it the fit within 0.02 mm puts
+    rotation-rate jumps of up to 0.2 deg/mm at its waypoints (curve 1, 30 arcs), where the controller
+    slows to 140 mm/s whatever the programmed speed (bench/adjustment.py)."""
     fitter = fitting.PathFitter(robot, tool, placement.positions, placement.normals, placement.joints)
     z = _zone(robot, zone) if zone else None
     if primitives == "movel":
@@ -88,7 +108,9 @@ def make_program(robot, placement: PlacementResult, tool: str = "paint_gun", *, 
         n = max(1, round(float(placement.arc_length[-1]) / segment_length_mm))
         fit = fitting.fit_equal_spacing(fitter, n, zone=z, tool_name=tool)
     elif primitives in ("greedy", "greedy_movel"):
-        thresholds = fitting.FitThresholds(fit_tolerance_mm, math.radians(fit_normal_tolerance_deg))
+        v_rate = placement.min_speed_limit_mm_s if fit_rate_speed_mm_s is None else fit_rate_speed_mm_s
+        thresholds = fitting.FitThresholds(fit_tolerance_mm, math.radians(fit_normal_tolerance_deg),
+                                           greedy_rate_deviation(robot, tool, v_rate))
         only_movel = primitives == "greedy_movel"
         fit = fitting.fit_greedy(fitter, thresholds, movec=not only_movel, movej=not only_movel, zone=z, tool_name=tool)
     else:
@@ -308,7 +330,7 @@ def run_job(robot, curve, tool: str = "paint_gun", *, seed: int = 1, generations
 
     Forms (:func:`make_program`): ``primitives="auto"`` tries equally spaced MoveL of every length in
     `segment_length_mm` and the greedy MoveL-only fit at `fit_tolerance_mm` (on curve 1 / IRB 6640 it
-    reaches 542 mm/s, the 5 mm MoveL 600); ``"movel"`` the MoveL lengths only; ``"greedy"`` /
+    reaches 577 mm/s, the 5 mm MoveL 600); ``"movel"`` the MoveL lengths only; ``"greedy"`` /
     ``"greedy_movel"`` that one fit.  Both sides get every form (the industry practice picks its MoveL
     too, and the published baselines include greedy MoveL), and each side keeps its fastest (ties: the
     first).  `spec` sets the pass/fail thresholds of both sides (default: 0.5 mm, 3 deg, speed cv 5 %).

@@ -270,6 +270,57 @@ TEST(FittingGreedy, Curve1SegmentsAreMaximalAndWithinThresholds) {
   EXPECT_GT(rt.fits.size(), r.fits.size());
 }
 
+TEST(FittingGreedy, OrientationRateDeviationBoundsTheRateJumps) {
+  // The path's own rate: a line along +y turning about the tool z at a constant 0.01 rad/mm.
+  {
+    std::vector<Pose> poses;
+    for (int i = 0; i <= 400; ++i)
+      poses.push_back(pose_at(Eigen::Vector3d(1800.0, -100.0 + 0.5 * i, 900.0),
+                              forward_tool() * Eigen::AngleAxisd(0.01 * 0.5 * i, Eigen::Vector3d::UnitZ()).toRotationMatrix()));
+    const PathFitter L(abb(), gun(), from_poses(poses));
+    for (Eigen::Index i : {Eigen::Index(0), Eigen::Index(3), Eigen::Index(200), Eigen::Index(400)}) {
+      const Eigen::Vector3d expect = 0.01 * (forward_tool() * Eigen::Vector3d::UnitZ());
+      EXPECT_LT((L.path_orientation_rate(i) - expect).norm(), 1e-6) << "point " << i;
+    }
+    PrimitiveFit f = L.fit(MotionType::MoveL, 0, 400, nullptr);
+    L.measure(f);
+    EXPECT_LT(f.orientation_rate_deviation_rad_mm, 1e-6);
+  }
+  const PathFitter F(abb(), gun(), curve1_5000());
+  GreedyOptions o;
+  o.thresholds.max_position_error_mm = 0.05;
+  o.use_movej = false;  // MoveJ has no slerp rate (exempt): the bound is on MoveL / MoveC junctions
+  const FitResult free_fit = fit_greedy(F, o);
+  const double jump0 = free_fit.report.max_orientation_rate_jump_rad_mm;
+  ASSERT_GT(jump0, 0.0);
+  GreedyOptions lim = o;
+  lim.thresholds.max_orientation_rate_deviation_rad_mm = jump0 / 8;
+  const FitResult r = fit_greedy(F, lim);
+  check_chain(F, r, lim.thresholds);
+  EXPECT_GT(r.fits.size(), free_fit.fits.size());
+  EXPECT_LT(r.report.max_orientation_rate_jump_rad_mm, 0.5 * jump0);
+  const double J = lim.thresholds.max_orientation_rate_deviation_rad_mm;
+  const auto long_enough = [&](const PrimitiveFit& f) {
+    return F.arc_length_mm()[f.end] - F.arc_length_mm()[f.begin] >= 2 * kPathRateHalfWindowMm;
+  };
+  int bounded = 0;
+  for (std::size_t k = 0; k < r.fits.size(); ++k) {
+    const PrimitiveFit& f = r.fits[k];
+    if (!long_enough(f)) continue;
+    EXPECT_LE(f.orientation_rate_deviation_rad_mm, J) << "segment " << k;
+    if (k + 1 < r.fits.size() && long_enough(r.fits[k + 1])) {
+      // Each rate within J of the path's rate at the shared waypoint: the jump is within 2 J.
+      EXPECT_LE(r.report.segments[k].orientation_rate_jump_rad_mm, 2 * J + 1e-12) << "waypoint " << k;
+      ++bounded;
+    }
+  }
+  EXPECT_GT(bounded, 10);
+  // A limit the path's own rate changes cannot meet everywhere is not a crash: the fit still advances.
+  lim.thresholds.max_orientation_rate_deviation_rad_mm = 1e-9;
+  const FitResult tiny = fit_greedy(F, lim);
+  EXPECT_EQ(tiny.fits.back().end, F.size() - 1);
+}
+
 TEST(FittingGreedy, ProgramWaypointsMatchTheFitsAndConfigurations) {
   const PathFitter F(abb(), gun(), curve1_5000());
   const FitResult r = fit_greedy(F);
@@ -493,6 +544,16 @@ TEST(FittingInput, BadInputIsRejectedWithNames) {
   GreedyOptions o;
   o.thresholds.max_position_error_mm = -1;
   EXPECT_THROW(fit_greedy(F, o), InvalidInputError);
+  for (double bad : {0.0, -1e-3, double(NAN)}) {
+    o = GreedyOptions();
+    o.thresholds.max_orientation_rate_deviation_rad_mm = bad;
+    try {
+      fit_greedy(F, o);
+      ADD_FAILURE() << "expected InvalidInputError for " << bad;
+    } catch (const InvalidInputError& e) {
+      EXPECT_NE(std::string(e.what()).find("max_orientation_rate_deviation_rad_mm"), std::string::npos) << e.what();
+    }
+  }
   o = GreedyOptions();
   o.use_movel = o.use_movec = o.use_movej = false;
   EXPECT_THROW(fit_greedy(F, o), InvalidInputError);

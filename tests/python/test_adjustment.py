@@ -124,6 +124,42 @@ def test_bad_options_are_named(abb, curve1_baseline):
         pipeline.make_program(abb, placement, segment_length_mm=math.nan)
 
 
+def test_greedy_programs_keep_their_rotation_rate_jumps_within_the_turn_budget(abb, fanuc):
+    """make_program's greedy fits bound each primitive's slerp rate against the path's by half the jump
+    the ABB turn budget passes at the design speed (default: the placement's speed limit), so that the
+    junctions do not slow the program (curve 1, baseline placement, reference path at 200 mm/s: the
+    unbounded fit's speed cv is 1.1 %, the bounded one's below 0.01 %)."""
+    budget = ct._core.Controller(abb, "paint_gun").profile.orientation_turn_rate_deg_s
+    assert budget > 0
+    assert pipeline.greedy_rate_deviation(abb, "paint_gun", 500.0) == pytest.approx(math.radians(budget / 500.0) / 2)
+    assert pipeline.greedy_rate_deviation(fanuc, "paint_gun", 500.0) == math.inf  # no budget in that profile
+    with pytest.raises(ValueError, match="speed_mm_s"):
+        pipeline.greedy_rate_deviation(abb, "paint_gun", 0.0)
+    curve = ct.builtin_curve("curve1", points=5000)
+    placement = ct.baseline_placement(abb, curve, "paint_gun")
+    v = 200.0  # below the baseline placement's joint-limit speed (232 mm/s)
+    fit, program = pipeline.make_program(abb, placement, "paint_gun", primitives="greedy", fit_rate_speed_mm_s=v)
+    free = ct.fitting.fit_greedy(ct.fitting.PathFitter(abb, "paint_gun", placement.positions, placement.normals,
+                                                       placement.joints), ct.fitting.FitThresholds(0.02))
+    J = pipeline.greedy_rate_deviation(abb, "paint_gun", v)
+    long_fits = [f for f in fit.fits if f.length_mm >= 5.0 and f.type != ct.MotionType.MoveJ]
+    assert long_fits and all(f.orientation_rate_deviation_rad_mm <= J for f in long_fits)
+    assert len(fit.fits) > len(free.fits)
+    assert fit.report.max_position_error_mm <= 0.02 + 1e-9
+    ctl = ct._core.Controller(abb, "paint_gun")
+    ev = ct.TrackingEvaluator(placement.positions, placement.normals)
+    cv = {}
+    for name, prog in (("bounded", program), ("free", fitting_program(abb, free.program))):
+        r = ctl.run(A.with_tcp_speed(prog, v), tcp=True, dynamics=False)
+        tool_z = np.ascontiguousarray(np.asarray(r.tcp_rotation)[:, :, 2])
+        cv[name] = ev.evaluate(np.asarray(r.t), np.ascontiguousarray(r.tcp_position), tool_z).summary.speed_cv
+    assert cv["bounded"] < 0.5 * cv["free"], cv
+
+
+def fitting_program(abb, program):
+    return pipeline.extend_within_reach(program, abb, "paint_gun", 100.0)
+
+
 def test_ramp_runout_follows_the_profile_and_the_job_retries_its_fastest_form(abb, monkeypatch):
     p = ct._core.Controller(abb, "paint_gun").profile
     v = 1500.0

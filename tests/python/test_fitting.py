@@ -103,6 +103,9 @@ def test_bad_input(abb, helix):
         fitting.PathFitter(abb, "paint_gun", P, N, Q[:10])
     with pytest.raises(ct.InvalidInputError, match="max_position_error_mm"):
         fitting.fit_greedy(F, fitting.FitThresholds(-1.0, 0.1))
+    for bad in (0.0, -1.0, math.nan):
+        with pytest.raises(ct.InvalidInputError, match="max_orientation_rate_deviation_rad_mm"):
+            fitting.fit_greedy(F, fitting.FitThresholds(0.05, 0.1, bad))
     with pytest.raises(ct.InvalidInputError):
         fitting.fit_equal_spacing(F, 0)
     with pytest.raises(ct.InvalidInputError):

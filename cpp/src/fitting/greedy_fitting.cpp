@@ -26,14 +26,6 @@ Target make_target(const PathFitter& F, const PathState& st, bool fanuc) {
   return t;
 }
 
-// Orientation rate (rad/mm, base frame) of a slerped primitive: the slerp R0 exp(t log(R0^T R1)) turns
-// at a constant angular velocity R0 log(R0^T R1) per unit t.
-Eigen::Vector3d orientation_rate(const PrimitiveFit& f) {
-  if (f.type == MotionType::MoveJ || !(f.length_mm > 0)) return Eigen::Vector3d::Zero();
-  const Eigen::AngleAxisd aa(Eigen::Matrix3d(f.start.rotation.transpose() * f.finish.rotation));
-  return f.start.rotation * (aa.angle() * aa.axis()) / f.length_mm;
-}
-
 // A MoveL from `start` (or the resolved state at b) to the resolved state at e: the fallback when no
 // candidate meets the thresholds, so that the fitting always advances.
 PrimitiveFit forced_line(const PathFitter& F, Eigen::Index b, Eigen::Index e, const PathState* start) {
@@ -56,7 +48,8 @@ void refine_joints(const PathFitter& F, PrimitiveFit& f, bool first) {
 }
 
 bool within(const PrimitiveFit& f, const FitThresholds& t) {
-  return f.max_position_error_mm <= t.max_position_error_mm && f.max_normal_error_rad <= t.max_normal_error_rad;
+  return f.max_position_error_mm <= t.max_position_error_mm && f.max_normal_error_rad <= t.max_normal_error_rad &&
+         f.orientation_rate_deviation_rad_mm <= t.max_orientation_rate_deviation_rad_mm;
 }
 
 // The fit of `type` over [b, e] from `start` (nullptr: unconstrained), measured and with refined joints;
@@ -304,13 +297,13 @@ FitResult assemble(const PathFitter& F, std::vector<PrimitiveFit> fits, const Pr
   std::vector<Zone> zones(fits.size(), zone);
   zones.back() = fine;
   for (std::size_t k = 0; k < fits.size(); ++k) {
-    const Eigen::Vector3d wk = orientation_rate(fits[k]);
-    rep.segments[k].orientation_rate_rad_mm = wk.norm();
+    const Eigen::Vector3d wk = PathFitter::orientation_rate(fits[k]);
+    rep.segments[k].orientation_rate_rad_mm = fits[k].type == MotionType::MoveJ ? 0.0 : wk.norm();
     if (k + 1 == fits.size()) break;
     const PrimitiveFit& a = fits[k];
     const PrimitiveFit& b = fits[k + 1];
     const bool slerped = a.type != MotionType::MoveJ && b.type != MotionType::MoveJ;
-    const Eigen::Vector3d wn = orientation_rate(b);
+    const Eigen::Vector3d wn = PathFitter::orientation_rate(b);
     const double jump = slerped ? (wn - wk).norm() : 0.0;
     rep.segments[k].orientation_rate_jump_rad_mm = jump;
     rep.max_orientation_rate_jump_rad_mm = std::max(rep.max_orientation_rate_jump_rad_mm, jump);

@@ -79,6 +79,9 @@ void FitThresholds::validate() const {
   if (!(std::isfinite(max_normal_error_rad) && max_normal_error_rad > 0))
     throw InvalidInputError("FitThresholds.max_normal_error_rad must be finite and > 0, got " +
                             std::to_string(max_normal_error_rad));
+  if (!(max_orientation_rate_deviation_rad_mm > 0))  // also false for NaN
+    throw InvalidInputError("FitThresholds.max_orientation_rate_deviation_rad_mm must be > 0 (infinity: no limit), got " +
+                            std::to_string(max_orientation_rate_deviation_rad_mm));
 }
 
 ResolvedPath ResolvedPath::read(const std::string& folder) {
@@ -166,6 +169,17 @@ PathFitter::PathFitter(const RobotModel& robot, const Pose& flange_T_tcp, Resolv
   R_.resize(static_cast<std::size_t>(n));
   Eigen::Vector3d p;
   for (Eigen::Index i = 0; i < n; ++i) kin_.fk(path_.joints_rad.row(i).transpose(), p, R_[static_cast<std::size_t>(i)]);
+  W_.assign(static_cast<std::size_t>(n), Eigen::Vector3d::Zero());
+  for (Eigen::Index i = 0, lo = 0, hi = 0; i < n; ++i) {
+    while (lo < i && s_[i] - s_[lo + 1] >= kPathRateHalfWindowMm) ++lo;
+    if (hi < i) hi = i;
+    while (hi < n - 1 && s_[hi] - s_[i] < kPathRateHalfWindowMm) ++hi;
+    const double ds = s_[hi] - s_[lo];
+    if (!(ds > 0)) continue;
+    const Eigen::Matrix3d& Ra = R_[static_cast<std::size_t>(lo)];
+    const Eigen::AngleAxisd aa(Eigen::Matrix3d(Ra.transpose() * R_[static_cast<std::size_t>(hi)]));
+    W_[static_cast<std::size_t>(i)] = Ra * (aa.angle() * aa.axis()) / ds;
+  }
   ref_ = path_.positions_mm.colwise().mean().transpose();
   P1_.setZero(n + 1, 3);
   P2_.setZero(n + 1, 6);
@@ -184,6 +198,14 @@ PathFitter::PathFitter(const RobotModel& robot, const Pose& flange_T_tcp, Resolv
     Q1_.row(i + 1) = Q1_.row(i) + path_.joints_rad.row(i);
     SQ_.row(i + 1) = SQ_.row(i) + s_[i] * path_.joints_rad.row(i);
   }
+}
+
+Eigen::Vector3d PathFitter::orientation_rate(const PrimitiveFit& f) {
+  // The slerp R0 exp(t log(R0^T R1)) turns at a constant angular velocity R0 log(R0^T R1) per unit t;
+  // for a MoveJ (not slerped) the same expression is its mean rate.
+  if (!(f.length_mm > 0)) return Eigen::Vector3d::Zero();
+  const Eigen::AngleAxisd aa(Eigen::Matrix3d(f.start.rotation.transpose() * f.finish.rotation));
+  return f.start.rotation * (aa.angle() * aa.axis()) / f.length_mm;
 }
 
 PathState PathFitter::state_at(Eigen::Index i) const {
@@ -476,6 +498,18 @@ bool PathFitter::measure(PrimitiveFit& f, const FitThresholds* abort_above, Eige
   if (nrm_out && nrm_out->size() != size()) nrm_out->resize(size());
   const double pos_lim = abort_above ? abort_above->max_position_error_mm : INFINITY;
   const double nrm_lim = abort_above ? abort_above->max_normal_error_rad : INFINITY;
+  f.orientation_rate_deviation_rad_mm = 0.0;
+  // A primitive shorter than the path rate's differentiation window has no rate to compare: over a
+  // few dense points the slerp's rate is the resolved roll's point-to-point jitter.
+  if (s_[f.end] - s_[f.begin] >= 2 * kPathRateHalfWindowMm) {
+    const Eigen::Vector3d w = orientation_rate(f);
+    f.orientation_rate_deviation_rad_mm =
+        std::max((w - path_orientation_rate(f.begin)).norm(), (w - path_orientation_rate(f.end)).norm());
+    if (abort_above && f.orientation_rate_deviation_rad_mm > abort_above->max_orientation_rate_deviation_rad_mm) {
+      f.measured = false;  // cheap to know before the points: skip them
+      return false;
+    }
+  }
   double max_p = 0, max_n = 0, sum_p = 0, sum_n = 0;
   Eigen::Index worst = f.begin;
   bool within = true;

@@ -4,6 +4,9 @@
 // errors are assumed to grow with the covered length, as they do for smooth paths), keep the type that
 // reaches furthest (ties: MoveL, then MoveC, then MoveJ), and start the next primitive at its end.  The
 // first primitive is unconstrained, each later one starts at the previous fitted end (C0 continuity).
+// With a finite FitThresholds::max_orientation_rate_deviation_rad_mm a candidate must also keep its
+// orientation rate near the path's at both ends, which bounds the rate jumps at the waypoints (the
+// controller slows for those; the feasible lengths then still form one interval from the shortest).
 // A type is only searched beyond the reach of the types before it (it cannot win otherwise), which
 // keeps the search near one type's cost.
 //

@@ -44,11 +44,24 @@ namespace curvetrack::fitting {
 /// is below s^2 / (8 R), i.e. < 1e-3 mm for path radii R > 8 mm.
 constexpr double kMoveJSampleSpacingMm = 0.25;
 
+/// Half-width (mm) of the arc-length window over which PathFitter::path_orientation_rate differentiates.
+constexpr double kPathRateHalfWindowMm = 2.5;
+
 /// Fit-error thresholds of a primitive.
 struct FitThresholds {
   double max_position_error_mm = 0.02;
   double max_normal_error_rad = 3.0 * M_PI / 180.0;
-  /// InvalidInputError naming the bad field (values must be finite and > 0).
+  /// How far a slerped primitive's constant orientation rate (rad/mm) may differ from the resolved
+  /// path's own rate at either end point (PathFitter::path_orientation_rate); infinity = no limit.
+  /// Why: consecutive primitives' rates then jump by at most twice this at their waypoint, and a rate
+  /// jump is what the controller slows for (ABB: TCP speed x jump within a turn budget of ~20 deg/s,
+  /// robots/abb_irb6640_180_255/controller.yaml `orientation_turn_rate_deg_s`), so a fit within the
+  /// position and normal thresholds can still be a program that cannot run at speed.  A MoveJ counts
+  /// with its mean rate (were it exempt, the greedy fit would take MoveJ wherever the limit binds);
+  /// primitives covering less than 2 x kPathRateHalfWindowMm of path are exempt.
+  double max_orientation_rate_deviation_rad_mm = INFINITY;
+  /// InvalidInputError naming the bad field (position and normal finite and > 0; the rate deviation
+  /// > 0, infinity allowed).
   void validate() const;
 };
 
@@ -92,6 +105,9 @@ struct PrimitiveFit {
   // Filled by measure():
   double max_position_error_mm = 0.0, max_normal_error_rad = 0.0;
   double mean_position_error_mm = 0.0, mean_normal_error_rad = 0.0;
+  /// Largest difference (rad/mm) between the primitive's orientation rate (orientation_rate) and the
+  /// path's own rate at the begin and end points: FitThresholds::max_orientation_rate_deviation_rad_mm.
+  double orientation_rate_deviation_rad_mm = 0.0;
   Eigen::Index worst_position_point = -1;  ///< dense index of the largest position error
   bool measured = false;   ///< all covered points measured (false after an early abort)
 };
@@ -115,6 +131,12 @@ class PathFitter {
   const Eigen::Matrix3d& rotation(Eigen::Index i) const { return R_[static_cast<std::size_t>(i)]; }
   /// Resolved state at point i (curve position, FK rotation, resolved joints).
   PathState state_at(Eigen::Index i) const;
+  /// Orientation rate of the resolved path at point i (rad/mm, base frame): the rotation between the
+  /// points kPathRateHalfWindowMm before and after i (clamped at the ends) over their arc length, so
+  /// that point-to-point jitter of the resolved roll does not count as rate.
+  const Eigen::Vector3d& path_orientation_rate(Eigen::Index i) const { return W_[static_cast<std::size_t>(i)]; }
+  /// Orientation rate (rad/mm, base frame) of a fitted primitive's slerp (a MoveJ: its mean rate).
+  static Eigen::Vector3d orientation_rate(const PrimitiveFit& fit);
 
   /// Fits `type` to points [begin, end] (0 <= begin < end < size()), from `start` or unconstrained
   /// (start == nullptr).  Does not measure.  InvalidInputError on bad indices.
@@ -144,6 +166,7 @@ class PathFitter {
   ResolvedPath path_;
   Eigen::VectorXd s_;
   std::vector<Eigen::Matrix3d> R_;
+  std::vector<Eigen::Vector3d> W_;  // path_orientation_rate
   Eigen::Vector3d ref_;  // centroid, subtracted before the prefix sums (keeps them well conditioned)
   // Prefix sums over points [0, i): first and second moments of (p - ref), arc length and its square,
   // joints and arc length times joints.
