@@ -24,7 +24,8 @@ void init_fitting(py::module_& parent) {
   py::module_ m = parent.def_submodule(
       "fitting", "Motion-primitive fitting of a resolved path: greedy MoveL/MoveC/MoveJ, equal-spacing baseline, extensions (mm, rad)");
 
-  py::class_<FitThresholds>(m, "FitThresholds", "Fit-error thresholds: position (mm) and normal (rad)")
+  py::class_<FitThresholds>(m, "FitThresholds",
+                                "Fit thresholds: position error (mm), normal error (rad), orientation-rate deviation (rad/mm, inf = none)")
       .def(py::init([](double pos, double normal, double rate) { return FitThresholds{pos, normal, rate}; }),
            py::arg("max_position_error_mm") = 0.02, py::arg("max_normal_error_rad") = 3.0 * M_PI / 180.0,
            py::arg("max_orientation_rate_deviation_rad_mm") = INFINITY)

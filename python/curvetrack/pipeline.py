@@ -14,9 +14,10 @@ needs waypoints close enough to shape the servo's deflection between them: on cu
 optimized placement, z10) 200 MoveL meet the spec at 500 mm/s after adjustment, the greedy MoveL/MoveC
 fit within 0.02 mm (``primitives="greedy"``, 86 moves with its orientation rates bounded, see
 :func:`make_program`) at 400 but not 500, and the same fit unbounded (30 arcs) stays above 2 mm of
-error from 300 mm/s, slowed at its waypoints (bench/adjustment.py prints them all).  How dense depends on the curve and the speed, so :func:`run_job`
-tries several segment lengths (:data:`JOB_SEGMENT_LENGTHS_MM`) and the greedy MoveL-only fit on both
-sides and keeps each side's fastest.
+error from 300 mm/s, slowed at its waypoints (bench/adjustment.py prints them all).  How dense depends
+on the curve and the speed, so :func:`run_job` tries several segment lengths
+(:data:`JOB_SEGMENT_LENGTHS_MM`) and the greedy MoveL-only fit on both sides and keeps each side's
+fastest.
 """
 from __future__ import annotations
 

@@ -149,15 +149,11 @@ def test_greedy_programs_keep_their_rotation_rate_jumps_within_the_turn_budget(a
     ctl = ct._core.Controller(abb, "paint_gun")
     ev = ct.TrackingEvaluator(placement.positions, placement.normals)
     cv = {}
-    for name, prog in (("bounded", program), ("free", fitting_program(abb, free.program))):
+    for name, prog in (("bounded", program), ("free", pipeline.extend_within_reach(free.program, abb, "paint_gun", 100.0))):
         r = ctl.run(A.with_tcp_speed(prog, v), tcp=True, dynamics=False)
         tool_z = np.ascontiguousarray(np.asarray(r.tcp_rotation)[:, :, 2])
         cv[name] = ev.evaluate(np.asarray(r.t), np.ascontiguousarray(r.tcp_position), tool_z).summary.speed_cv
     assert cv["bounded"] < 0.5 * cv["free"], cv
-
-
-def fitting_program(abb, program):
-    return pipeline.extend_within_reach(program, abb, "paint_gun", 100.0)
 
 
 def test_ramp_runout_follows_the_profile_and_the_job_retries_its_fastest_form(abb, monkeypatch):
